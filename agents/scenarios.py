@@ -12,6 +12,9 @@ checked against this generator by the tests):
   m/s, no head/backwind, no gust, no turbulence.
 * ``random-v0`` (1000): mean winds from the default :class:`~deploy_env.wind.WindDistribution`
   (backwind uniform in +-12, sidewind in +-15 m/s), no gust, no turbulence.
+* ``strong-v0`` (1000): mean winds with backwind in +-18 and sidewind in +-25 m/s (the same
+  uniform draws as ``random-v0``, scaled), no gust, no turbulence: the set on which the
+  open-loop family leaves room (the best fixed gamma fails some episodes the oracle saves).
 * ``gusty-v0`` (1000): the same mean winds, plus a 1-cosine gust and Dryden turbulence drawn
   from ``WindDistribution(gust=True, turbulence=True)`` (its :meth:`sample` consumes the same
   draws whatever the flags, so scenario k of ``gusty-v0`` has the mean wind of scenario k of
@@ -198,10 +201,27 @@ def _gusty_v0() -> ScenarioSet:
     )
 
 
+STRONG_WIND = WindDistribution(backwind=(-18.0, 18.0), sidewind=(-25.0, 25.0))
+"""The winds of ``strong-v0``: beyond the default distribution, where no single gamma is best
+for every wind (the best fixed gamma loses episodes to the roll limit that the per-scenario
+oracle saves by releasing early; README, "A learned policy against the baselines")."""
+
+
+def _strong_v0() -> ScenarioSet:
+    return _sampled(
+        "strong-v0",
+        STRONG_WIND,
+        1000,
+        "1000 mean winds, backwind +-18, sidewind +-25 m/s (random-v0's draws, scaled), seeds "
+        "2_000_000_000 + k; no gust, no turbulence",
+    )
+
+
 GENERATORS = {
     "sidewind-sweep": _sidewind_sweep,
     "random-v0": _random_v0,
     "gusty-v0": _gusty_v0,
+    "strong-v0": _strong_v0,
 }
 ALIASES = {"sidewind-sweep-v0": "sidewind-sweep"}
 SCENARIO_SETS = tuple(GENERATORS)

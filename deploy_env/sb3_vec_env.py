@@ -4,7 +4,8 @@ SB3 does not accept a Gymnasium ``VectorEnv``; this class gives SB3 the same com
 :class:`~deploy_env.vector_env.WingDeployVectorEnv`, with SB3's conventions: ``reset()``
 returns only observations (seeds via ``seed()``, options via ``set_options()``), finished
 sub-environments reset at once and carry ``terminal_observation`` and
-``TimeLimit.truncated`` in their info dicts; ``get_attr``/``env_method`` reach light per-index
+``TimeLimit.truncated`` in their info dicts, and ``reset_infos`` holds each sub-env's last
+reset info (as DummyVecEnv keeps it); ``get_attr``/``env_method`` reach light per-index
 views (``config``, ``scenario``, ``state``, ``np_random``, ``render()``).
 """
 
@@ -15,6 +16,7 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.vec_env import VecEnv
 
+from deploy_env.task import _public_scenario
 from deploy_env.vector_env import _BatchRunner, check_batch_actions
 
 
@@ -33,9 +35,17 @@ class WingDeploySB3VecEnv(_BatchRunner, VecEnv):
         VecEnv.__init__(self, num_envs, self.single_observation_space, self.single_action_space)
         self._actions = None
 
+    def _reset_and_record(self, i: int) -> None:
+        """Reset sub-env i; its reset info (as the single env's reset returns it) goes to
+        ``reset_infos[i]``, as DummyVecEnv keeps it."""
+        self._reset_index(i, self._seeds[i], self._options[i] or None)
+        info = self.batch.step_info(i)
+        info["scenario"] = _public_scenario(self.batch.scenarios[i])
+        self.reset_infos[i] = info
+
     def reset(self):
         for i in range(self.n):
-            self._reset_index(i, self._seeds[i], self._options[i] or None)
+            self._reset_and_record(i)
         self._reset_seeds()
         self._reset_options()
         return self.batch.observe()
@@ -52,13 +62,13 @@ class WingDeploySB3VecEnv(_BatchRunner, VecEnv):
         self._actions = None
         truncated = ~terminated & (b.steps >= self.max_episode_steps)
         done = terminated | truncated
-        step = self._step_infos()
+        step = self._step_infos(masks=False)
         infos = [{k: v[i] for k, v in step.items()} for i in range(self.n)]
         for i in np.flatnonzero(done):
             infos[i].update(b.final_info(i, bool(success[i]), int(failure[i])))
             infos[i]["terminal_observation"] = obs[i].copy()
             infos[i]["TimeLimit.truncated"] = bool(truncated[i])
-            self._reset_index(i, self._seeds[i], self._options[i] or None)
+            self._reset_and_record(i)
             self._seeds[i] = None
         if np.any(done):
             obs = b.observe()

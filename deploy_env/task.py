@@ -462,6 +462,20 @@ def _observe_all(X, MODE, T, P, W, deadline, privileged, O):
 
 
 # ------------------------------------------------------------------------------ the batch
+def use_parallel_kernel(parallel: bool) -> bool:
+    """Check the ``parallel`` argument of a batch: numba's prange kernel over deployments.
+
+    Off by default.  On 2 idle cores it steps N = 256 at 1.6-1.9x the serial rate
+    (``scripts/bench_env.py``), and the data are the same bit for bit.  But its OpenMP worker
+    threads compete with anything else on the cores: two training runs (torch in the same
+    process) whose validation had once used it ran 5.3x slower (750 against 3,960 steps/s),
+    one worker thread busy at about 50 % of a core throughout.  Opt in where the cores are free.
+    """
+    if isinstance(parallel, bool | np.bool_):
+        return bool(parallel)
+    raise ValueError(f"parallel must be True or False, got {parallel!r}")
+
+
 class DeploymentBatch:
     """N deployments as arrays; ``step`` advances all active ones by one control interval."""
 
@@ -470,9 +484,7 @@ class DeploymentBatch:
             raise ValueError(f"num_envs must be an integer >= 1, got {n!r}")
         self.config = config
         self.n = int(n)
-        # numba's prange over deployments measured slower than the serial loop on the 2-core
-        # development machines (9,000-10,000 vs 15,700-16,400 env-steps/s at N = 256): opt in
-        self.parallel = bool(parallel)
+        self.parallel = use_parallel_kernel(parallel)
         self.base_P = config.params.pack()
         nw = wind_width(config.deadline + 2 * config.control_dt, config.turbulence_dt)
         self.X = np.zeros((n, NX))

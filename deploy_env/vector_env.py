@@ -62,6 +62,9 @@ def roll_deg(X: np.ndarray) -> np.ndarray:
     return np.degrees(_roll_rad(X, np.empty(X.shape[0])))
 
 
+STEP_INFO_KEYS = ("time", "hinge_angle", "hinge_rate", "transmission_engaged", "locked", "roll_deg")
+
+
 class _BatchRunner:
     """Seeding, resets and info building shared by the two vector environments."""
 
@@ -100,9 +103,11 @@ class _BatchRunner:
             infos = self._add_info(infos, {"scenario": scenario}, int(i))
         return infos
 
-    def _step_infos(self) -> dict:
+    def _step_infos(self, masks: bool = True) -> dict:
+        """The per-step info of every sub-env, batched; with Gymnasium's ``_key`` masks
+        (all set: every sub-env reports these keys every step) unless ``masks`` is False."""
         b = self.batch
-        return {
+        infos = {
             "time": b.T.copy(),
             "hinge_angle": b.X[:, X_Q9 : X_Q9 + 2].copy(),
             "hinge_rate": b.X[:, U0 + 8 : U0 + 10].copy(),
@@ -110,6 +115,10 @@ class _BatchRunner:
             "locked": b.MODE[:, :2] == LOCK,
             "roll_deg": roll_deg(b.X),
         }
+        if masks:
+            for key in STEP_INFO_KEYS:
+                infos["_" + key] = np.ones(self.n, dtype=bool)
+        return infos
 
 
 class WingDeployVectorEnv(_BatchRunner, VectorEnv):
@@ -118,8 +127,8 @@ class WingDeployVectorEnv(_BatchRunner, VectorEnv):
     Extra arguments: ``num_envs``, ``autoreset_mode`` (``AutoresetMode.NEXT_STEP`` default, or
     ``SAME_STEP``: the final observation and info are in ``info["final_obs"]`` /
     ``info["final_info"]``), ``max_episode_steps`` (truncation safety net), ``parallel``
-    (numba ``prange`` over sub-environments; off by default: on 2 shared cores it measured
-    slower than the serial loop, see README).
+    (numba ``prange`` over sub-environments, the same data bit for bit; off by default: faster
+    on idle cores, much slower on busy ones, see :func:`~deploy_env.task.use_parallel_kernel`).
     """
 
     metadata = {
@@ -182,6 +191,8 @@ class WingDeployVectorEnv(_BatchRunner, VectorEnv):
             infos["final_obs"] = np.where(done[:, None], obs, 0.0).astype(np.float32)
             infos["_final_obs"] = done.copy()
             final = {k: v for k, v in infos.items() if k not in ("final_obs", "_final_obs")}
+            for key in STEP_INFO_KEYS:  # the final info is that of the finished ones only
+                final["_" + key] = done.copy()
             infos = {
                 "final_obs": infos["final_obs"],
                 "_final_obs": infos["_final_obs"],

@@ -5,7 +5,8 @@ Measures, in one run (each after a warm-up that triggers the numba compilation):
 * the single environment (``WingDeployEnv``), control steps/s, with the transmission always
   engaged and with a random policy (raw env, and through ``gymnasium.make`` with its wrappers);
 * the native vector env (``WingDeployVectorEnv``), env-steps/s at N = 1, 16, 256, 1024 with
-  random actions (and, for N >= 64, the same with the batch's parallel kernel switched off);
+  random actions, on its default serial kernel and, for N >= 64, with ``parallel=True``
+  (numba's prange over the sub-environments, both cores);
 * the SB3 VecEnv (``WingDeploySB3VecEnv``) at N = 16 and 256;
 * CartPole-v1 (raw and made) steps/s, and the ratios;
 * a profile of the single-env step: time inside compiled (numba) code vs Python overhead, and
@@ -122,20 +123,16 @@ def bench_single(seconds: float, warmup: float) -> dict:
 
 
 def bench_vector(sizes, seconds: float, warmup: float) -> dict:
+    """Each size on the default (serial) kernel; from N = 64 on also with ``parallel=True``."""
     out = {}
     for n in sizes:
-        envs = WingDeployVectorEnv(num_envs=n)
-        envs.reset(seed=0)
-        r = timed(batch_stepper(envs, n), seconds, warmup, per_call=n)
-        r["parallel_kernel"] = bool(getattr(envs.batch, "parallel", False))
-        out[str(n)] = r
-        if r["parallel_kernel"]:
-            # the same batch with the serial kernel: does the parallel kernel pay off?
-            envs.batch.parallel = False
-            s = timed(batch_stepper(envs, n), seconds, warmup, per_call=n)
-            s["parallel_kernel"] = False
-            out[f"{n}_serial_kernel"] = s
-        envs.close()
+        for parallel in (False, True) if n >= 64 else (False,):
+            envs = WingDeployVectorEnv(num_envs=n, parallel=parallel)
+            envs.reset(seed=0)
+            r = timed(batch_stepper(envs, n), seconds, warmup, per_call=n)
+            r["parallel_kernel"] = parallel
+            out[f"{n}_parallel" if parallel else str(n)] = r
+            envs.close()
     return out
 
 
@@ -276,10 +273,11 @@ def main(argv=None) -> dict:
     results = {"machine": machine(), "seconds_per_case": args.seconds}
     # compile everything first (numba caches, parallel kernel), untimed
     t0 = time.perf_counter()
-    warm = WingDeployVectorEnv(num_envs=64)
-    warm.reset(seed=0)
-    for _ in range(3):
-        warm.step(np.ones(64, dtype=np.int64))
+    for parallel in (False, True):
+        warm = WingDeployVectorEnv(num_envs=64, parallel=parallel)
+        warm.reset(seed=0)
+        for _ in range(3):
+            warm.step(np.ones(64, dtype=np.int64))
     warm_single = WingDeployEnv()
     warm_single.reset(seed=0)
     warm_single.step(1)
@@ -302,6 +300,7 @@ def main(argv=None) -> dict:
         / results["cartpole"]["made_random"]["steps_per_s"],
     }
     v256 = results["vector_env"].get("256", {}).get("steps_per_s")
+    v256_prange = results["vector_env"].get("256_parallel", {}).get("steps_per_s")
     results["targets"] = {
         "single_env_steps_per_s": {
             "target": TARGET_SINGLE,
@@ -312,6 +311,13 @@ def main(argv=None) -> dict:
             "target": TARGET_VECTOR_256,
             "reached": v256,
             "met": v256 is not None and v256 >= TARGET_VECTOR_256,
+            "kernel": "serial (the default)",
+        },
+        "vector_env_256_parallel_env_steps_per_s": {
+            "target": TARGET_VECTOR_256,
+            "reached": v256_prange,
+            "met": v256_prange is not None and v256_prange >= TARGET_VECTOR_256,
+            "kernel": "prange (parallel=True, both cores)",
         },
     }
     if not args.no_profile:
@@ -332,7 +338,8 @@ def main(argv=None) -> dict:
     for k, r in results["cartpole"].items():
         row(f"CartPole-v1, {k}", r)
     for k, r in results["vector_env"].items():
-        row(f"WingDeployVectorEnv N={k} (env-steps)", r)
+        kernel = "prange" if r["parallel_kernel"] else "serial"
+        row(f"WingDeployVectorEnv N={k.split('_')[0]} ({kernel} kernel)", r)
     for k, r in results["sb3_vec_env"].items():
         row(f"WingDeploySB3VecEnv N={k} (env-steps)", r)
     ratios = results["ratios"]

@@ -38,6 +38,15 @@ def test_scenario_sets_sizes_and_contents():
     assert [s["wind"] for s in gusty] == [s["wind"] for s in rnd]  # same mean winds
     assert all(s["gust"] is not None and s["turbulence"] is not None for s in gusty)
     assert len({s["gust"]["start"] for s in gusty}) == 1000
+    strong = scenarios.load_scenarios("strong-v0")
+    assert [s["seed"] for s in strong] == [s["seed"] for s in rnd]
+    ws = np.array([s["wind"] for s in strong])
+    assert np.all(np.abs(ws[:, 0]) <= 18) and np.all(np.abs(ws[:, 1]) <= 25)
+    assert np.abs(ws[:, 1]).max() > 24.5 and np.abs(ws[:, 0]).max() > 17.5
+    # the same uniform draws as random-v0, scaled to the wider ranges
+    np.testing.assert_allclose(ws[:, 0], w[:, 0] * 18 / 12, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(ws[:, 1], w[:, 1] * 25 / 15, rtol=1e-12, atol=1e-12)
+    assert all(s["gust"] is None and s["turbulence"] is None for s in strong)
 
 
 def test_scenario_sets_deterministic_and_shipped_copies_match():

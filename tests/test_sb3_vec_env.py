@@ -90,6 +90,14 @@ def compare_infos(ref_infos, nat_infos, dones):
         same_value(r, x, f"infos[{i}]")
 
 
+def compare_reset_infos(ref, nat):
+    """``reset_infos``: each sub-env's last reset info, as DummyVecEnv keeps it."""
+    assert len(nat.reset_infos) == len(ref.reset_infos)
+    for i, (r, x) in enumerate(zip(ref.reset_infos, nat.reset_infos, strict=True)):
+        assert "scenario" in x, i
+        same_value(r, x, f"reset_infos[{i}]")
+
+
 def run_against_reference(n, steps, seed, max_episode_steps=None, actions_seed=0, **kwargs):
     ref = make_reference(n, max_episode_steps=max_episode_steps, **kwargs)
     extra = {} if max_episode_steps is None else {"max_episode_steps": max_episode_steps}
@@ -99,6 +107,7 @@ def run_against_reference(n, steps, seed, max_episode_steps=None, actions_seed=0
     assert ref.seed(seed) == nat.seed(seed)
     r_obs, x_obs = ref.reset(), nat.reset()
     assert x_obs.dtype == r_obs.dtype and x_obs.tobytes() == r_obs.tobytes()
+    compare_reset_infos(ref, nat)
     rng = np.random.default_rng(actions_seed)
     done_count = np.zeros(n, dtype=int)
     truncations = 0
@@ -115,6 +124,7 @@ def run_against_reference(n, steps, seed, max_episode_steps=None, actions_seed=0
             assert a.tobytes() == b.tobytes(), f"{name}: {a} vs {b}"
         assert isinstance(x_infos, list | tuple) and len(x_infos) == n
         compare_infos(r_infos, x_infos, r_done)
+        compare_reset_infos(ref, nat)
         done_count += r_done
         truncations += sum(bool(i.get("TimeLimit.truncated")) for i in r_infos)
     return done_count, truncations

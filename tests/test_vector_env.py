@@ -109,6 +109,10 @@ def assert_step_equal(ref, nat, n, mode):
         if "final_obs" in ri:
             np.testing.assert_array_equal(ri["_final_obs"], xi["_final_obs"])
             np.testing.assert_array_equal(ri["_final_info"], xi["_final_info"])
+            for key in STEP_KEYS:
+                np.testing.assert_array_equal(
+                    xi["final_info"]["_" + key], ri["final_info"]["_" + key], err_msg=key
+                )
             for i in np.flatnonzero(ri["_final_obs"]):
                 assert xi["final_obs"][i].tobytes() == ri["final_obs"][i].tobytes()
                 r_final, x_final = unbatch(ri["final_info"], i), unbatch(xi["final_info"], i)
@@ -117,6 +121,9 @@ def assert_step_equal(ref, nat, n, mode):
                 assert_same(r_final, x_final, f"final_info[{i}]")
         ri = {k: v for k, v in ri.items() if "final_" not in k}
         xi = {k: v for k, v in xi.items() if "final_" not in k}
+    for key in STEP_KEYS:  # Gymnasium's ``_key`` masks of the per-step info, as SyncVectorEnv's
+        assert xi["_" + key].dtype == np.bool_
+        np.testing.assert_array_equal(xi["_" + key], ri["_" + key], err_msg=key)
     for i in range(n):
         r_info, x_info = unbatch(ri, i), unbatch(xi, i)
         if ref[3][i] and not ref[2][i] and mode == AutoresetMode.NEXT_STEP:
@@ -149,6 +156,8 @@ def run_against_reference(
     r_obs, r_info = ref.reset(seed=seed)
     x_obs, x_info = nat.reset(seed=seed)
     assert x_obs.tobytes() == r_obs.tobytes() and x_obs.dtype == r_obs.dtype
+    for key in STEP_KEYS:
+        np.testing.assert_array_equal(x_info["_" + key], r_info["_" + key], err_msg=key)
     for i in range(n):
         assert_same(unbatch(r_info, i), unbatch(x_info, i), f"reset info[{i}]")
     rng = np.random.default_rng(actions_seed)
@@ -243,6 +252,14 @@ def test_identical_to_single_envs_on_the_parallel_path():
         64, AutoresetMode.NEXT_STEP, steps=100, seed=1000, native_extra={"parallel": True}
     )
     assert ended.sum() >= 30, ended
+
+
+def test_parallel_is_off_by_default_and_must_be_a_bool():
+    assert WingDeployVectorEnv(num_envs=256).batch.parallel is False
+    assert WingDeployVectorEnv(num_envs=2, parallel=True).batch.parallel is True
+    for bad in ("auto", 1, None):
+        with pytest.raises(ValueError, match=r"parallel must be True or False, got"):
+            WingDeployVectorEnv(num_envs=2, parallel=bad)
 
 
 def test_identical_to_a_loop_over_raw_single_envs():

@@ -4,8 +4,8 @@
 # measuring; validation = train.py's validation scenarios, seeds 2e9 + k, never the held-out
 # evaluation set, seeds 1e9 + k):
 # * n_envs 32: WingDeploySB3VecEnv steps 5.1k/s at 8 envs, 7.9k/s at 16, 8.7k/s at 32 (its
-#   serial numba loop); from 64 envs on the batch takes numba's parallel loop, which on the
-#   2 shared cores was slower (2.5k/s at 64, 4.4k/s at 128).
+#   serial numba loop); numba's parallel loop (``parallel=True``, opt-in) was slower on the
+#   2 shared cores (2.5k/s at 64, 4.4k/s at 128): its OpenMP threads compete with torch.
 # * n_steps 64 (2048 samples per update, ~37 episodes of ~55 steps), batch 256, 10 epochs,
 #   [64, 64] tanh MLP, one torch thread: PPO learns at ~3.5k env steps/s (env ~1/3 of the
 #   time, torch ~2/3).
