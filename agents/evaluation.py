@@ -52,8 +52,12 @@ def evaluate(
     *,
     slots: int = 64,
     deterministic: bool = True,
+    parallel: bool = False,
 ) -> list[dict]:
     """Run one episode of ``policy`` per scenario; return one record per scenario, in order.
+
+    ``parallel``: step the slots with the batch's prange kernel (the same records; see
+    :func:`deploy_env.task.use_parallel_kernel` for when it pays).
 
     ``policy.predict(obs, state=, episode_start=, deterministic=)`` as in SB3.  A policy with
     ``begin_episode(slot, scenario)`` is told which scenario each slot starts.
@@ -69,7 +73,7 @@ def evaluate(
     if not scenarios:
         return []
     n = max(1, min(int(slots), len(scenarios)))
-    batch = DeploymentBatch(cfg, n)
+    batch = DeploymentBatch(cfg, n, parallel=parallel)
     max_steps = cfg.max_steps + 10
     records: list[dict | None] = [None] * len(scenarios)
     slot_item = np.full(n, -1, dtype=np.int64)

@@ -4,7 +4,8 @@ Modes, run interleaved ``--repeats`` times (the machine may be shared: compare t
 measured in one run, not absolute numbers across runs):
 
 * ``serial``: :func:`agents.evaluation.evaluate` in this process, one numba thread;
-* ``threads``: the same with ``--cores`` numba threads (the batch's parallel kernel);
+* ``threads``: the same with ``--cores`` numba threads and the batch's parallel kernel
+  (``evaluate(..., parallel=True)``);
 * ``pool``: the benchmark's unit of work (:func:`agents.benchmark.run_unit`) on a process pool
   of ``--cores`` spawned workers (one thread each), shards of ``--shard-episodes``; the pool is
   started and warmed before the clock starts (its start-up is reported separately).
@@ -46,7 +47,7 @@ from agents.scenarios import load_scenarios  # noqa: E402
 def time_serial(gamma, scenarios, slots, threads):
     numba.set_num_threads(threads)
     t = time.perf_counter()
-    recs = evaluate(FixedGamma(gamma), scenarios, slots=slots)
+    recs = evaluate(FixedGamma(gamma), scenarios, slots=slots, parallel=threads > 1)
     dt = time.perf_counter() - t
     return dt, sum(r["success"] for r in recs)
 

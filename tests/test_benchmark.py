@@ -363,6 +363,14 @@ def test_units_and_shards_do_not_change_results():
     assert ra == rb
 
 
+def test_evaluate_gives_the_same_records_on_the_parallel_kernel():
+    scen = scenarios.load_scenarios("strong-v0")[:70]
+    serial = evaluate(FixedGamma(45), scen, slots=64)
+    parallel = evaluate(FixedGamma(45), scen, slots=64, parallel=True)
+    assert parallel == serial
+    assert 0 < sum(r["success"] for r in serial) < len(scen)  # both outcomes occur
+
+
 def test_readme_block():
     text = f"a\n{benchmark.README_START}\nold\n{benchmark.README_END}\nb\n"
     assert benchmark.update_readme(text, "T\n") == (
