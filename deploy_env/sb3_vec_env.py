@@ -63,7 +63,10 @@ class WingDeploySB3VecEnv(_BatchRunner, VecEnv):
         truncated = ~terminated & (b.steps >= self.max_episode_steps)
         done = terminated | truncated
         step = self._step_infos(masks=False)
-        infos = [{k: v[i] for k, v in step.items()} for i in range(self.n)]
+        # one dict per sub-env: scalars as Python numbers (as the single env's info has them),
+        # the 2-vectors as rows of this step's fresh arrays
+        columns = [v.tolist() if v.ndim == 1 else list(v) for v in step.values()]
+        infos = [dict(zip(step, row, strict=True)) for row in zip(*columns, strict=True)]
         for i in np.flatnonzero(done):
             infos[i].update(b.final_info(i, bool(success[i]), int(failure[i])))
             infos[i]["terminal_observation"] = obs[i].copy()

@@ -87,6 +87,8 @@ def compare_infos(ref_infos, nat_infos, dones):
                 assert extra <= set(FINAL_KEYS) | {"completion_time"}, extra
                 for k in extra:
                     del x[k]
+        for k in ("time", "roll_deg", "transmission_engaged"):  # Python scalars, as the env's
+            assert type(x[k]) is type(r[k]), (k, type(x[k]), type(r[k]))
         same_value(r, x, f"infos[{i}]")
 
 
