@@ -147,9 +147,7 @@ class WingDeployEnv(gym.Env):
         self._batch.reset_one(0, self.np_random, opts)
         self._needs_reset = False
         self._ended = False
-        info = self._batch.step_info(0)
-        info["scenario"] = self._batch.final_info(0, False, -1)["scenario"]
-        return self._batch.observe()[0], info
+        return self._batch.observe()[0], self._batch.reset_info(0)
 
     def step(self, action):
         if self._needs_reset:

@@ -16,7 +16,6 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.vec_env import VecEnv
 
-from deploy_env.task import _public_scenario
 from deploy_env.vector_env import _BatchRunner, check_batch_actions
 
 
@@ -39,9 +38,7 @@ class WingDeploySB3VecEnv(_BatchRunner, VecEnv):
         """Reset sub-env i; its reset info (as the single env's reset returns it) goes to
         ``reset_infos[i]``, as DummyVecEnv keeps it."""
         self._reset_index(i, self._seeds[i], self._options[i] or None)
-        info = self.batch.step_info(i)
-        info["scenario"] = _public_scenario(self.batch.scenarios[i])
-        self.reset_infos[i] = info
+        self.reset_infos[i] = self.batch.reset_info(i)
 
     def reset(self):
         for i in range(self.n):

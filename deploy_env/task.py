@@ -633,6 +633,10 @@ class DeploymentBatch:
             "roll_deg": math.degrees(euler_321(x)[0]),
         }
 
+    def reset_info(self, i: int) -> dict:
+        """The info of a freshly reset deployment i: its step info and its scenario."""
+        return self.step_info(i) | {"scenario": _public_scenario(self.scenarios[i])}
+
     def final_info(self, i: int, success: bool, failure_code: int) -> dict:
         met = self.MET[i]
         scen = self.scenarios[i]

@@ -62,9 +62,6 @@ def roll_deg(X: np.ndarray) -> np.ndarray:
     return np.degrees(_roll_rad(X, np.empty(X.shape[0])))
 
 
-STEP_INFO_KEYS = ("time", "hinge_angle", "hinge_rate", "transmission_engaged", "locked", "roll_deg")
-
-
 class _BatchRunner:
     """Seeding, resets and info building shared by the two vector environments."""
 
@@ -116,7 +113,7 @@ class _BatchRunner:
             "roll_deg": roll_deg(b.X),
         }
         if masks:
-            for key in STEP_INFO_KEYS:
+            for key in list(infos):
                 infos["_" + key] = np.ones(self.n, dtype=bool)
         return infos
 
@@ -179,31 +176,33 @@ class WingDeployVectorEnv(_BatchRunner, VectorEnv):
                 self._reset_index(i)
         obs, reward, terminated, success, failure = b.step(a, active)
         truncated = active & ~terminated & (b.steps >= self.max_episode_steps)
-        infos = self._step_infos()
         done = terminated | truncated
-        for i in np.flatnonzero(done):
-            infos = self._add_info(infos, b.final_info(i, bool(success[i]), int(failure[i])), i)
+        ended = np.flatnonzero(done)
+        end_infos = {i: b.final_info(i, bool(success[i]), int(failure[i])) for i in ended}
         if self.autoreset_mode == AutoresetMode.NEXT_STEP:
+            infos = self._step_infos()
+            for i, end in end_infos.items():
+                infos = self._add_info(infos, end, i)
             self._autoreset = done
             return obs, reward, terminated, truncated, self._add_scenarios(infos, reset_now)
-        # SAME_STEP: reset the finished ones now, hand back their final obs and info
-        if np.any(done):
-            infos["final_obs"] = np.where(done[:, None], obs, 0.0).astype(np.float32)
-            infos["_final_obs"] = done.copy()
-            final = {k: v for k, v in infos.items() if k not in ("final_obs", "_final_obs")}
-            for key in STEP_INFO_KEYS:  # the final info is that of the finished ones only
-                final["_" + key] = done.copy()
+        # SAME_STEP: the finished ones hand back their final obs and info (batched from each
+        # one's single-env info, as SyncVectorEnv does), then reset now
+        infos = {}
+        if len(ended):
+            final = {}
+            for i, end in end_infos.items():
+                final = self._add_info(final, b.step_info(i) | end, i)
             infos = {
-                "final_obs": infos["final_obs"],
-                "_final_obs": infos["_final_obs"],
+                "final_obs": np.where(done[:, None], obs, 0.0).astype(np.float32),
+                "_final_obs": done.copy(),
                 "final_info": final,
                 "_final_info": done.copy(),
             }
-            for i in np.flatnonzero(done):
+            for i in ended:
                 self._reset_index(i)
             obs = b.observe()
-            infos.update(self._step_infos())
-            infos = self._add_scenarios(infos, np.flatnonzero(done))
+        infos.update(self._step_infos())
+        infos = self._add_scenarios(infos, ended)
         return obs, reward, terminated, truncated, infos
 
     def render(self):
