@@ -29,6 +29,7 @@ from deploy_env.env import WingDeployEnv
 
 ENV_ID = "deploy_env/WingDeploy-v0"
 ROOT = Path(__file__).resolve().parents[1]
+# the info contract, shared by the vector env tests (test_vector_env, test_sb3_vec_env)
 STEP_KEYS = ("time", "hinge_angle", "hinge_rate", "transmission_engaged", "locked", "roll_deg")
 FINAL_KEYS = (
     "success",
@@ -39,6 +40,7 @@ FINAL_KEYS = (
     "I_C",
     "transmission_impulse",
     "peak_roll_deg",
+    "completion_time",
     "scenario",
 )
 SCENARIO_KEYS = (

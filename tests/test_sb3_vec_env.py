@@ -17,30 +17,13 @@ import numpy as np
 import pytest
 from gymnasium import spaces
 from stable_baselines3.common.vec_env import DummyVecEnv, VecCheckNan, VecEnv, VecMonitor
+from test_env import CONFIGS, ENV_ID, FINAL_KEYS
 
 import deploy_env  # noqa: F401  (registers the environment)
 from deploy_env.env import WingDeployEnv
 from deploy_env.sb3_vec_env import WingDeploySB3VecEnv
 
-ENV_ID = "deploy_env/WingDeploy-v0"
-FINAL_KEYS = (
-    "success",
-    "failure",
-    "t_B",
-    "t_C",
-    "I_B",
-    "I_C",
-    "transmission_impulse",
-    "peak_roll_deg",
-    "scenario",
-)
-ALL = {
-    "configuration": "UD",
-    "stiffness": 500,
-    "observation": "privileged",
-    "randomize": True,
-    "wind": {"gust": True, "turbulence": True},
-}
+ALL = CONFIGS["all"]
 
 
 def make_reference(n, max_episode_steps=None, **kwargs):
@@ -84,7 +67,7 @@ def compare_infos(ref_infos, nat_infos, dones):
             if x["TimeLimit.truncated"]:
                 # cut by the time limit: the single env has no end info; the batch does
                 extra = set(x) - set(r)
-                assert extra <= set(FINAL_KEYS) | {"completion_time"}, extra
+                assert extra <= set(FINAL_KEYS), extra
                 for k in extra:
                     del x[k]
         for k in ("time", "roll_deg", "transmission_engaged"):  # Python scalars, as the env's

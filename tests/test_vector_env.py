@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
+from test_env import CONFIGS, ENV_ID, FINAL_KEYS, STEP_KEYS
 
 import deploy_env  # noqa: F401  (registers the environment)
 import deploy_env.task as task
@@ -25,28 +26,8 @@ import deploy_env.vector_env as vector_env
 from deploy_env.env import WingDeployEnv
 from deploy_env.vector_env import WingDeployVectorEnv
 
-ENV_ID = "deploy_env/WingDeploy-v0"
 MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
-STEP_KEYS = ("time", "hinge_angle", "hinge_rate", "transmission_engaged", "locked", "roll_deg")
-FINAL_KEYS = (
-    "success",
-    "failure",
-    "t_B",
-    "t_C",
-    "I_B",
-    "I_C",
-    "transmission_impulse",
-    "peak_roll_deg",
-    "completion_time",
-    "scenario",
-)
-ALL = {
-    "configuration": "UD",
-    "stiffness": 500,
-    "observation": "privileged",
-    "randomize": True,
-    "wind": {"gust": True, "turbulence": True},
-}
+ALL = CONFIGS["all"]
 
 
 def make_native(n, mode=AutoresetMode.NEXT_STEP, **kwargs):
