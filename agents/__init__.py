@@ -1,4 +1,4 @@
-"""Policies, their evaluation and the benchmark for ``deploy_env/WingDeploy-v1``.
+"""Policies, their evaluation and the benchmark for ``deploy_env/WingDeploy-v2``.
 
 ``agents.policies`` (the Policy protocol: fixed gamma, oracle, learned), ``agents.evaluation``
 (the loop), ``agents.stats`` (intervals), ``agents.scenarios`` (seeded sets and files),

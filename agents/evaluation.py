@@ -2,7 +2,7 @@
 
 A *scenario* is a dict with a ``seed`` (the episode's random stream: turbulence samples and
 anything the scenario leaves to the environment's randomization) and any of the reset
-options of ``WingDeploy-v1`` (``wind``, ``launch_speed``, ``gust``, ``turbulence``,
+options of ``WingDeploy-v2`` (``wind``, ``launch_speed``, ``gust``, ``turbulence``,
 ``air_density``, ``spring_preload``, ``stiffness``).  An episode is a pure function of
 (policy, scenario, environment arguments): the loop steps many episodes side by side in one
 :class:`~deploy_env.envs.batch.DeploymentBatch`, and the result does not depend on how many.

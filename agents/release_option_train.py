@@ -16,7 +16,7 @@ Pipeline for one training seed (:func:`train_one`):
    for k <= 5: the wings are still below 1 deg at step k).
 
 :func:`measure` runs the chosen policies through :func:`agents.evaluation.evaluate` on a test
-set (``strong-v1``, ``random-v1``) next to the best constant gamma (1-deg grid over [0, 120],
+set (``strong-v2``, ``random-v2``) next to the best constant gamma (1-deg grid over [0, 120],
 chosen on the validation pool) and reports success with Wilson intervals, mean return and the
 paired per-scenario return difference with a paired bootstrap interval.
 
@@ -394,7 +394,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--bc-epochs", type=int, default=300)
     ap.add_argument("--pg-epochs", type=int, default=300)
     ap.add_argument("--ppo-steps", type=int, default=20_000)
-    ap.add_argument("--test", default="strong-v1,random-v1")
+    ap.add_argument("--test", default="strong-v2,random-v2")
     ap.add_argument("--train-pools", default="train", help="training pools (comma-separated)")
     ap.add_argument("--val-pools", default="val", help="model-selection pools (comma-separated)")
     ap.add_argument("--train-fraction", type=float, default=1.0, help="a random part of it")

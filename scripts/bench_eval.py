@@ -12,7 +12,7 @@ measured in one run, not absolute numbers across runs):
 
 Prints a table and writes JSON (``--json``, default ``results/bench_eval.json``)::
 
-    python scripts/bench_eval.py [--scenarios random-v1] [--gamma 45] [--cores 2] [--repeats 3]
+    python scripts/bench_eval.py [--scenarios random-v2] [--gamma 45] [--cores 2] [--repeats 3]
 
 Bad arguments are one line on stderr (exit status 2); SIGINT / SIGTERM stop the pool's workers
 and write nothing (exit status 130).
@@ -80,7 +80,7 @@ def _check(args) -> list:
 
 def _main(argv=None) -> int:
     ap = Parser(prog=PROG, description=__doc__.split("\n")[0])
-    ap.add_argument("--scenarios", default="random-v1")
+    ap.add_argument("--scenarios", default="random-v2")
     ap.add_argument("--gamma", type=float, default=45.0)
     ap.add_argument("--cores", type=int, default=2)
     ap.add_argument("--repeats", type=int, default=3)

@@ -5,7 +5,7 @@
 
 Each trial trains ``--timesteps`` steps with sampled hyperparameters (the others from
 ``agents/hyperparams/<algo>.yml``) through ``train.main`` and scores the best mean return on
-the validation scenarios (the ``validation-random-v1`` seeds; never the held-out set); the
+the validation scenarios (the ``validation-random-v2`` seeds; never the held-out set); the
 validation evaluations during training are Optuna's intermediate values, so hopeless trials
 stop early.  Results go to ``--out``: ``trials.csv`` (one row per trial) and ``best.yml``
 (the best trial's values in RL Zoo format, to merge into agents/hyperparams by hand).

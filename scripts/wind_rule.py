@@ -1,11 +1,11 @@
-"""How much of the oracle's margin on ``strong-v1`` a two-gamma rule of the wind captures.
+"""How much of the oracle's margin on ``strong-v2`` a two-gamma rule of the wind captures.
 
 A diagnostic for the README's "where there is room" paragraph: a policy that knows the mean
 wind (as the privileged observation does) and picks one of two gammas by two thresholds,
     gamma = early if wind_north > north_min and |wind_east| > east_min else late,
 with the thresholds and gammas chosen on 1000 *training* scenarios (seeds 3e8 + k, in the
 ``training`` range, drawn from ``agents.scenarios.STRONG_WIND``), then evaluated on the test set
-``strong-v1`` next to the best constant gamma (chosen on ``validation-strong-v1``, the 1-deg
+``strong-v2`` next to the best constant gamma (chosen on ``validation-strong-v2``, the 1-deg
 grid) and the oracle.  Prints a table and writes JSON (default ``results/wind_rule.json``).
 
     python scripts/wind_rule.py [--out results/wind_rule.json] [--episodes N]
@@ -82,9 +82,9 @@ def _run(args) -> dict:
     )
     fitted = {rule: score(run_rule(train, rule)) for rule in grid}
     best = max(grid, key=lambda r: (fitted[r][1], fitted[r][0]))
-    constant = best_constant(load_scenarios("validation-strong-v1")[:n])
+    constant = best_constant(load_scenarios("validation-strong-v2")[:n])
     g = constant["gamma_deg"]
-    test = load_scenarios("strong-v1")[:n]
+    test = load_scenarios("strong-v2")[:n]
     rows = {
         f"best constant {g:g}": score(run_rule(test, (0.0, 1e9, g, g))),
         "rule": score(run_rule(test, best)),
@@ -98,7 +98,7 @@ def _run(args) -> dict:
     }
     print(f"rule fitted on {len(train)} training scenarios: {out['rule']}")
     for k, (succ, ret) in rows.items():
-        print(f"  strong-v1 {k:20s} success {succ:.3f}  mean return {ret:.3f}")
+        print(f"  strong-v2 {k:20s} success {succ:.3f}  mean return {ret:.3f}")
     atomic_write(args.out, json.dumps(out, indent=2) + "\n", "--out")
     print(f"wrote {args.out}")
     return out

@@ -23,7 +23,7 @@ from deploy_env.physics.simulate import initial_state
 from deploy_env.wind import distribution as wind_distribution
 from deploy_env.wind import dryden, gust
 
-ID = "deploy_env/WingDeploy-v1"
+ID = "deploy_env/WingDeploy-v2"
 
 
 def _reset(**options):

@@ -33,8 +33,8 @@ def test_scenario_sets_sizes_and_contents():
         assert seeds == [scenarios.seed_base(name) + k for k in range(len(sset))]
         assert min(seeds) >= scenarios.TRAINING_SEED_LIMIT
         assert scenarios.range_of(seeds[0]) == name == scenarios.range_of(seeds[-1])
-    for family, north, east in (("random", 12, 15), ("strong", 18, 25), ("gusty", 12, 15)):
-        for name in (f"{family}-v1", f"validation-{family}-v1"):
+    for family, north, east in (("random", 15, 18), ("strong", 18, 25), ("gusty", 15, 18)):
+        for name in (f"{family}-v2", f"validation-{family}-v2"):
             sset = scenarios.load_scenarios(name)
             assert len(sset) == 1000
             w = np.array([s["wind"] for s in sset])
@@ -44,22 +44,23 @@ def test_scenario_sets_sizes_and_contents():
             gusty = family == "gusty"
             assert all((s["gust"] is not None) == gusty for s in sset)
             assert all((s["turbulence"] is not None) == gusty for s in sset)
-        assert scenarios.validation_set_for(f"{family}-v1") == f"validation-{family}-v1"
-    assert scenarios.validation_set_for("sidewind-sweep") == "validation-random-v1"
-    assert scenarios.validation_set_for("mine.csv") == "validation-random-v1"
+        assert scenarios.validation_set_for(f"{family}-v2") == f"validation-{family}-v2"
+    assert scenarios.validation_set_for("sidewind-sweep") == "validation-random-v2"
+    assert scenarios.validation_set_for("mine.csv") == "validation-random-v2"
 
 
 def test_scenario_sets_deterministic_and_shipped_copies_match():
     for name in scenarios.SCENARIO_SETS:
         a, b = scenarios.generate(name), scenarios.generate(name)
-        assert a.scenarios == b.scenarios and a.digest == b.digest and a.version == 1
+        assert a.scenarios == b.scenarios and a.digest == b.digest
+        assert a.version == (1 if name == "sidewind-sweep" else 2)
         shipped = scenarios.read_file(scenarios.shipped_path(name))
         assert shipped.scenarios == a.scenarios and shipped.version == a.version
     assert scenarios.stale_shipped() == []
     assert scenarios.load_scenarios("sidewind-sweep-v1") == scenarios.load_scenarios(
         "sidewind-sweep"
     )
-    first = scenarios.load_scenarios("gusty-v1")[:5]
+    first = scenarios.load_scenarios("gusty-v2")[:5]
     assert json.loads(json.dumps(first)) == first
 
 
@@ -67,10 +68,10 @@ def test_scenario_equals_the_environment_draw_of_its_seed():
     from deploy_env.envs.wing_deploy import WingDeployEnv
 
     for name, wind in (
-        ("random-v1", None),
-        ("validation-random-v1", None),
-        ("gusty-v1", {"gust": True, "turbulence": True}),
-        ("strong-v1", {"backwind": (-18.0, 18.0), "sidewind": (-25.0, 25.0)}),
+        ("random-v2", None),
+        ("validation-random-v2", None),
+        ("gusty-v2", {"gust": True, "turbulence": True}),
+        ("strong-v2", {"backwind": (-18.0, 18.0), "sidewind": (-25.0, 25.0)}),
     ):
         env = WingDeployEnv(wind=wind)
         for s in scenarios.load_scenarios(name)[:3]:
@@ -89,7 +90,7 @@ def test_training_seed_range():
     assert scenarios.check_training_seed(0) == 0
     assert scenarios.check_training_seed(10**9 - 1) == 10**9 - 1
     with pytest.raises(ValueError, match="reserved"):
-        scenarios.check_training_seed(scenarios.seed_base("random-v1"))
+        scenarios.check_training_seed(scenarios.seed_base("random-v2"))
     with pytest.raises(ValueError, match="training seed must be an integer"):
         scenarios.check_training_seed(True)
 
@@ -184,12 +185,12 @@ def test_cli_end_to_end(tmp_path, capsys):
     best = max(res["policies"][1:4], key=lambda p: p["metrics"]["return"]["mean"])
     assert res["best_fixed"] == best["label"]
     # the reference: the best constant of the 1-deg grid on the first 4 validation scenarios
-    val = scenarios.load_scenarios("validation-random-v1")[:4]
+    val = scenarios.load_scenarios("validation-random-v2")[:4]
     choice = best_constant(val)
     ref = res["reference"]
     assert ref["gamma_deg"] == choice["gamma_deg"] and len(ref["grid"]) == 121
     assert ref["returns"] == pytest.approx(choice["returns"])
-    assert ref["chosen_on"]["name"] == "validation-random-v1" and ref["chosen_on"]["count"] == 4
+    assert ref["chosen_on"]["name"] == "validation-random-v2" and ref["chosen_on"]["count"] == 4
     assert res["episodes"]["best-constant"] == [evaluate(FixedGamma(choice["gamma_deg"]), scen)]
     for p in res["policies"][1:]:
         pa = p["paired"]
@@ -375,7 +376,7 @@ def test_partial_run_keeps_the_finished_result(tmp_path, monkeypatch):
 
 
 def test_units_and_shards_do_not_change_results():
-    scen = scenarios.load_scenarios("random-v1")[:5]
+    scen = scenarios.load_scenarios("random-v2")[:5]
     specs = benchmark.parse_policies(["fixed:45", "oracle"], oracle_step=60)
     a = benchmark.make_units(specs, scen, {}, shard_episodes=1, slots=1)
     b = benchmark.make_units(specs, scen, {}, shard_episodes=1000, slots=64)
@@ -386,7 +387,7 @@ def test_units_and_shards_do_not_change_results():
 
 
 def test_evaluate_gives_the_same_records_on_the_parallel_kernel():
-    scen = scenarios.load_scenarios("strong-v1")[:70]
+    scen = scenarios.load_scenarios("strong-v2")[:70]
     serial = evaluate(FixedGamma(45), scen, slots=64)
     parallel = evaluate(FixedGamma(45), scen, slots=64, parallel=True)
     assert parallel == serial
@@ -450,5 +451,5 @@ def test_episode_records_keep_every_final_info_key_of_the_env():
         _, _, terminated, truncated, info = env.step(1)
         done = terminated or truncated
     assert set(FINAL_KEYS) == set(info) - {"scenario"} - set(env.reset(seed=0)[1])
-    rec = evaluate(FixedGamma(60), scenarios.load_scenarios("random-v1")[:1])[0]
+    rec = evaluate(FixedGamma(60), scenarios.load_scenarios("random-v2")[:1])[0]
     assert list(rec) == [k for k in EPISODE_KEYS if k != "gamma"]

@@ -64,7 +64,7 @@ def _snapshot(root: Path) -> dict:
 def test_sigterm_stops_the_benchmark_workers_and_writes_nothing(tmp_path):
     out = tmp_path / "out.json"
     cmd = [sys.executable, "-m", "agents.benchmark", "--policies", "fixed:0,30,60,90", "oracle"]
-    cmd += ["--scenarios", "random-v1", "--episodes", "400", "--validation-episodes", "400"]
+    cmd += ["--scenarios", "random-v2", "--episodes", "400", "--validation-episodes", "400"]
     cmd += ["--executor", "process", "--workers", "2", "--shard-episodes", "121"]
     cmd += ["--json", str(out), "--markdown", str(tmp_path / "t.md"), "--no-progress"]
     proc = subprocess.Popen(cmd, cwd=tmp_path, env=_env(), stderr=subprocess.PIPE, text=True)

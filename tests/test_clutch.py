@@ -370,7 +370,7 @@ def test_environment_observations_stay_finite_while_the_clutch_slips(action, swi
 
     import deploy_env  # noqa: F401  (registers the environment)
 
-    env = gym.make("deploy_env/WingDeploy-v1", stiffness="rigid")
+    env = gym.make("deploy_env/WingDeploy-v2", stiffness="rigid")
     for sidewind in sidewinds:
         obs, _ = env.reset(seed=0, options={"wind": (0.0, sidewind, 0.0)})
         done = False

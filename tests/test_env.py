@@ -1,4 +1,4 @@
-"""WingDeployEnv (deploy_env/WingDeploy-v1): the Gymnasium contract of the single environment.
+"""WingDeployEnv (deploy_env/WingDeploy-v2): the Gymnasium contract of the single environment.
 
 Registration and arguments, spaces, reset options, episode end and info, rewards, bad input,
 no NaN, determinism (also across processes), rendering, and the Gymnasium and SB3 checkers.
@@ -27,7 +27,7 @@ import deploy_env.envs.batch as task
 from deploy_env.envs.wing_deploy import WingDeployEnv
 from deploy_env.physics.state import SPEED, STATE
 
-ENV_ID = "deploy_env/WingDeploy-v1"
+ENV_ID = "deploy_env/WingDeploy-v2"
 ROOT = Path(__file__).resolve().parents[1]
 # the info contract (declared once, in deploy_env.envs.batch), shared by the vector env tests
 STEP_KEYS = task.STEP_INFO_KEYS

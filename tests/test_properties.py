@@ -1,4 +1,4 @@
-"""Property tests (hypothesis) over the whole randomization range of WingDeploy-v1.
+"""Property tests (hypothesis) over the whole randomization range of WingDeploy-v2.
 
 For any valid arguments, scenario and action sequence: observations, rewards and numeric
 info are finite; hinge angles stay in [0, gamma0]; a locked wing stays locked (q = gamma0,

@@ -8,7 +8,13 @@ import itertools
 import pytest
 
 from agents import scenarios
-from agents.scenarios.seeds import MAX_TRAIN_SEED, SEED_RANGES, check_training_seed, range_of
+from agents.scenarios.seeds import (
+    MAX_TRAIN_SEED,
+    RETIRED,
+    SEED_RANGES,
+    check_training_seed,
+    range_of,
+)
 from agents.training import cli, run
 
 
@@ -22,6 +28,11 @@ def test_ranges_are_disjoint():
     for lo, hi in SEED_RANGES.values():
         assert hi <= 2_000_000_000 or lo >= 2_000_001_000
     assert range_of(2_000_000_000) is None
+    # nor those of the retired v1 sets, or of any retired range
+    for name, (lo, hi) in SEED_RANGES.items():
+        for old, (rlo, rhi) in RETIRED.items():
+            assert hi <= rlo or lo >= rhi, (name, old)
+    assert range_of(2_100_000_000) is None and range_of(1_100_000_000) is None
 
 
 def test_every_shipped_set_and_train_py_set_lies_in_its_own_range():
@@ -29,16 +40,16 @@ def test_every_shipped_set_and_train_py_set_lies_in_its_own_range():
     sets = {name: scenarios.load_scenarios(name) for name in scenarios.SCENARIO_SETS}
     sets["train.py validation"] = run.validation_scenarios(cli.LIMITS["val_episodes"][1])
     sets["train.py evaluation"] = run.evaluation_scenarios(cli.LIMITS["eval_episodes"][1])
-    expected = {"train.py validation": "validation-random-v1", "train.py evaluation": "evaluation"}
+    expected = {"train.py validation": "validation-random-v2", "train.py evaluation": "evaluation"}
     for name, sset in sets.items():
         for s in sset:
             assert range_of(s["seed"]) == expected.get(name, name), (name, s["seed"])
-            if name in ("train.py validation",) or name == "validation-random-v1":
-                continue  # the shipped validation-random-v1 is train.py's first 1000
+            if name in ("train.py validation",) or name == "validation-random-v2":
+                continue  # the shipped validation-random-v2 is train.py's first 1000
             assert s["seed"] not in seen, (name, seen.get(s["seed"]))
             seen[s["seed"]] = name
     first = run.validation_scenarios(1000)
-    assert first == scenarios.load_scenarios("validation-random-v1")
+    assert first == scenarios.load_scenarios("validation-random-v2")
 
 
 def test_training_env_seeds_stay_in_the_training_range():

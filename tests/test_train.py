@@ -70,7 +70,7 @@ def test_save_reload_predicts_identically(trained):
     cfg = json.loads((out / "config.json").read_text())
     assert cfg["args"]["algo"] == "ppo" and cfg["hyperparameters"]["n_steps"] == 128
     assert cfg["seeds"]["evaluation_scenarios"][0] == SEED_RANGES["evaluation"][0]
-    assert cfg["seeds"]["validation_scenarios"][0] == SEED_RANGES["validation-random-v1"][0]
+    assert cfg["seeds"]["validation_scenarios"][0] == SEED_RANGES["validation-random-v2"][0]
     assert "torch" in cfg["versions"]
     obs = fixed_observations()
     live = LearnedPolicy(model, model.get_env(), "ppo")

@@ -420,7 +420,7 @@ def test_default_distribution_has_no_gust_or_turbulence():
     for _ in range(50):
         s = WindDistribution().sample(rng)
         assert s["gust"] is None and s["turbulence"] is None
-        assert -12 <= s["wind"][0] <= 12 and -15 <= s["wind"][1] <= 15 and s["wind"][2] == 0.0
+        assert -15 <= s["wind"][0] <= 15 and -18 <= s["wind"][1] <= 18 and s["wind"][2] == 0.0
 
 
 def test_samples_lie_in_their_ranges():

@@ -1,16 +1,16 @@
-"""Benchmark policies of ``WingDeploy-v1`` on a scenario set against the best constant gamma.
+"""Benchmark policies of ``WingDeploy-v2`` on a scenario set against the best constant gamma.
 
 ::
 
     python -m agents.benchmark --policies [fixed:0,30,45,60,70,90,120] [oracle] \\
-        [ppo:runs/seed*] --scenarios random-v1 [--episodes N] [--validation SET] \\
+        [ppo:runs/seed*] --scenarios random-v2 [--episodes N] [--validation SET] \\
         [--validation-episodes N] --json OUT.json [--csv OUT.csv] [--episodes-csv E.csv] \\
         [--markdown OUT.md] [--readme README.md] [--plots DIR] [--oracle-step 1] \\
         [--env-kwargs '{"configuration": "UD"}'] [--executor process|serial|ray] \\
         [--workers N] [--ray auto|local|ADDRESS]
 
 Two phases.  *Validation*: every gamma of the 1-deg grid over [0, 120] (121 values) on the
-validation set paired with the test set (``random-v1`` -> ``validation-random-v1``, ...;
+validation set paired with the test set (``random-v2`` -> ``validation-random-v2``, ...;
 ``--validation`` overrides; it must share no seed with the test scenarios); the best mean
 return (ties: the smaller gamma) is the **best constant gamma**.  *Test*: the best constant
 (row ``best-constant``, the reference), then the listed policies, on the test scenarios.

@@ -48,9 +48,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap = Parser(
         prog=PROG,
         description="Benchmark the best constant gamma (chosen on a validation set), fixed "
-        "gammas, the oracle and learned policies of WingDeploy-v1 on a test scenario set.",
+        "gammas, the oracle and learned policies of WingDeploy-v2 on a test scenario set.",
         epilog="Example: python -m agents.benchmark --policies fixed:0,30,45,60,70,90,120 "
-        "oracle --scenarios random-v1 --json results/benchmark.json "
+        "oracle --scenarios random-v2 --json results/benchmark.json "
         "--markdown results/benchmark.md",
     )
     ap.add_argument(
@@ -61,14 +61,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="fixed:G1,G2,... | oracle[:STEP] | ALGO:RUN_DIR[,RUN_DIR] (globs: ppo:runs/seed*); "
         "the best constant gamma is always benchmarked, as the reference",
     )
-    ap.add_argument("--scenarios", default="random-v1", help="test set name or CSV/JSON file")
+    ap.add_argument("--scenarios", default="random-v2", help="test set name or CSV/JSON file")
     ap.add_argument("--episodes", type=int, default=None, help="first N scenarios (default all)")
     ap.add_argument(
         "--validation",
         default=None,
         metavar="SET",
         help="where the best constant gamma is chosen (default: the test set's validation set, "
-        "validation-random-v1 for a file)",
+        "validation-random-v2 for a file)",
     )
     ap.add_argument(
         "--validation-episodes", type=int, default=None, help="first N validation scenarios"

@@ -329,7 +329,7 @@ def prepare_learned(policies: list[PolicySpec], env_kwargs: dict) -> list[Policy
             if dim not in by_dim:
                 raise BenchmarkError(
                     f"policy {p.label!r}: {run}: the model takes observations of shape "
-                    f"{pol.observation_shape}, not a WingDeploy-v1 observation "
+                    f"{pol.observation_shape}, not a WingDeploy-v2 observation "
                     f"({', '.join(f'{d} ({o})' for d, o in by_dim.items())})"
                 )
             observations.add(by_dim[dim])

@@ -1,6 +1,6 @@
-# A2C for deploy_env/WingDeploy-v1 (RL Zoo format).  Not tuned beyond a short check: RL Zoo's
+# A2C for deploy_env/WingDeploy-v2 (RL Zoo format).  Not tuned beyond a short check: RL Zoo's
 # classic-control values (n_steps 8, RMSprop lr 7e-4) with the PPO run's gamma / net.
-deploy_env/WingDeploy-v1:
+deploy_env/WingDeploy-v2:
   n_envs: 32
   n_timesteps: !!float 1e6
   policy: 'MlpPolicy'

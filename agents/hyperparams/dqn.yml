@@ -1,6 +1,6 @@
-# DQN for deploy_env/WingDeploy-v1 (RL Zoo format).  Not tuned beyond a short check: RL Zoo's
+# DQN for deploy_env/WingDeploy-v2 (RL Zoo format).  Not tuned beyond a short check: RL Zoo's
 # CartPole/Acrobot-like values, a replay buffer of ~1,800 episodes.
-deploy_env/WingDeploy-v1:
+deploy_env/WingDeploy-v2:
   n_envs: 8
   n_timesteps: !!float 5e5
   policy: 'MlpPolicy'

@@ -1,4 +1,4 @@
-# PPO for deploy_env/WingDeploy-v1 (RL Zoo format), the default agent of train.py.
+# PPO for deploy_env/WingDeploy-v2 (RL Zoo format), the default agent of train.py.
 #
 # How these values were chosen (measured on the project's 2-core machine, shared while
 # measuring; validation = train.py's validation scenarios, seeds 2e9 + k, never the held-out
@@ -33,7 +33,7 @@
 # scripts/tune.py (Optuna TPE, median pruning on the validation return) is the tool for a
 # wider search; on the shared machine (load 8-9 on 2 cores, 40 % CPU steal) its first two
 # 150k-step trials had reached only ~35k steps in 8 minutes and were stopped.
-deploy_env/WingDeploy-v1:
+deploy_env/WingDeploy-v2:
   n_envs: 32
   n_timesteps: !!float 1.2e6
   policy: 'MlpPolicy'

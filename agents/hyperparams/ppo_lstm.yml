@@ -1,7 +1,7 @@
-# RecurrentPPO (sb3-contrib) for deploy_env/WingDeploy-v1 (RL Zoo format, RL Zoo's name
+# RecurrentPPO (sb3-contrib) for deploy_env/WingDeploy-v2 (RL Zoo format, RL Zoo's name
 # ppo_lstm).  The wind is not observed; an LSTM can infer it from the first steps' response.
 # PPO's tuned values with a 32-unit LSTM (the LSTM makes each update ~5x slower on CPU).
-deploy_env/WingDeploy-v1:
+deploy_env/WingDeploy-v2:
   n_envs: 32
   n_timesteps: !!float 3e5
   policy: 'MlpLstmPolicy'

@@ -1,6 +1,6 @@
-# QR-DQN (sb3-contrib) for deploy_env/WingDeploy-v1 (RL Zoo format).  Not tuned beyond a
+# QR-DQN (sb3-contrib) for deploy_env/WingDeploy-v2 (RL Zoo format).  Not tuned beyond a
 # short check: as dqn.yml, 25 quantiles.
-deploy_env/WingDeploy-v1:
+deploy_env/WingDeploy-v2:
   n_envs: 8
   n_timesteps: !!float 5e5
   policy: 'MlpPolicy'

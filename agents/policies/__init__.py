@@ -1,4 +1,4 @@
-"""Policies of ``WingDeploy-v1`` behind one interface (:class:`Policy`, SB3's ``predict``).
+"""Policies of ``WingDeploy-v2`` behind one interface (:class:`Policy`, SB3's ``predict``).
 
 * :mod:`~agents.policies.fixed_gamma`: the note's open-loop policy (engaged, released at gamma)
   and its vectorized sweep over gammas;

@@ -37,7 +37,7 @@ def check_gamma(gamma_deg) -> float:
 class FixedGamma:
     """Engaged from launch, released once the mean hinge angle reaches ``gamma_deg``.
 
-    Works on the sensor observation of ``WingDeploy-v1`` (hinge angles are q / gamma0).  The
+    Works on the sensor observation of ``WingDeploy-v2`` (hinge angles are q / gamma0).  The
     release latches: once released, the transmission stays released to the end of the
     episode, even if a wing is pushed back below gamma (the note's policy).  The latch is
     reset by ``episode_start`` (as passed by SB3's ``evaluate_policy``) or by an observation
@@ -62,7 +62,7 @@ class FixedGamma:
         if obs2.ndim != 2 or obs2.shape[1] < SENSOR_DIM:
             raise ValueError(
                 f"observation must have shape ({SENSOR_DIM}+,) or (n, {SENSOR_DIM}+) "
-                f"(WingDeploy-v1 sensors), got {obs.shape}"
+                f"(WingDeploy-v2 sensors), got {obs.shape}"
             )
         n = obs2.shape[0]
         released = self._latch(state, n)

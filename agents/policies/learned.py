@@ -1,4 +1,4 @@
-"""Learned policies for ``deploy_env/WingDeploy-v1``: SB3 / sb3-contrib models and their loading.
+"""Learned policies for ``deploy_env/WingDeploy-v2``: SB3 / sb3-contrib models and their loading.
 
 (Building and training them: :mod:`agents.training`.)
 
@@ -23,7 +23,8 @@ from typing import Any
 
 import numpy as np
 
-ENV_ID = "deploy_env/WingDeploy-v1"
+from deploy_env.envs.variants import ENV_ID  # noqa: F401  (the default task's id, re-exported)
+
 ALGOS = ("ppo", "a2c", "dqn", "qrdqn", "ppo_lstm")
 ALIASES = {"recurrentppo": "ppo_lstm", "recurrent_ppo": "ppo_lstm", "qr-dqn": "qrdqn"}
 RECURRENT = ("ppo_lstm",)

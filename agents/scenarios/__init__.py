@@ -2,7 +2,7 @@
 their seed ranges (:mod:`~agents.scenarios.seeds`, disjoint by construction and by test) and
 users' scenario files (:mod:`~agents.scenarios.files`).
 
-A *scenario* is a dict with a ``seed`` and reset options of ``WingDeploy-v1`` (``wind``
+A *scenario* is a dict with a ``seed`` and reset options of ``WingDeploy-v2`` (``wind``
 (north, east, down) m/s, ``gust``, ``turbulence``, ``launch_speed``, ``air_density``,
 ``spring_preload``, ``stiffness``), as :func:`agents.evaluation.evaluate` takes it.  Options a
 scenario does not pin follow the environment arguments of the run.

@@ -14,19 +14,20 @@ range                      seeds                          used by
                                                           i, i < n_envs; later resets continue
                                                           those streams), scripts' fitting sets
 ``evaluation``             [1.000e9, 1.010e9)             train.py's held-out final comparison
-``validation-random-v1``   [1.100e9, 1.110e9)             train.py's model selection, the best
-                                                          constant for random-v1 / sidewind-sweep
-``validation-strong-v1``   [1.110e9, 1.120e9)             the best constant for strong-v1
-``validation-gusty-v1``    [1.120e9, 1.130e9)             the best constant for gusty-v1
-``random-v1``              [2.100e9, 2.110e9)             benchmark test set
-``strong-v1``              [2.110e9, 2.120e9)             benchmark test set
-``gusty-v1``               [2.120e9, 2.130e9)             benchmark test set
+``validation-random-v2``   [1.130e9, 1.140e9)             train.py's model selection, the best
+                                                          constant for random-v2 / sidewind-sweep
+``validation-strong-v2``   [1.140e9, 1.150e9)             the best constant for strong-v2
+``validation-gusty-v2``    [1.150e9, 1.160e9)             the best constant for gusty-v2
+``random-v2``              [2.140e9, 2.150e9)             benchmark test set
+``strong-v2``              [2.150e9, 2.160e9)             benchmark test set
+``gusty-v2``               [2.160e9, 2.170e9)             benchmark test set
 ``sidewind-sweep``         [2.130e9, 2.140e9)             benchmark sweep (v1)
 ``user``                   [3e9, 4e9)                     default seeds of user files' scenarios
 =========================  =============================  ==========================================
 
-The v0 sets (seeds 2e9 + k, shared by random/strong/gusty and by train.py's validation) are
-retired; no new range reuses their seeds.
+Retired, and reused by no range (``RETIRED``): the v0 sets (seeds 2e9 + k, shared by
+random/strong/gusty and by train.py's validation) and the v1 sets (validation 1.10e9-1.13e9,
+test 2.10e9-2.13e9; the v1 default winds).
 """
 
 from __future__ import annotations
@@ -38,16 +39,23 @@ BLOCK = 10_000_000  # seeds per scenario set: up to 1e7 scenarios each
 SEED_RANGES: dict[str, tuple[int, int]] = {
     "training": (0, 1_000_000_000),
     "evaluation": (1_000_000_000, 1_000_000_000 + BLOCK),
-    "validation-random-v1": (1_100_000_000, 1_100_000_000 + BLOCK),
-    "validation-strong-v1": (1_110_000_000, 1_110_000_000 + BLOCK),
-    "validation-gusty-v1": (1_120_000_000, 1_120_000_000 + BLOCK),
-    "random-v1": (2_100_000_000, 2_100_000_000 + BLOCK),
-    "strong-v1": (2_110_000_000, 2_110_000_000 + BLOCK),
-    "gusty-v1": (2_120_000_000, 2_120_000_000 + BLOCK),
+    "validation-random-v2": (1_130_000_000, 1_130_000_000 + BLOCK),
+    "validation-strong-v2": (1_140_000_000, 1_140_000_000 + BLOCK),
+    "validation-gusty-v2": (1_150_000_000, 1_150_000_000 + BLOCK),
+    "random-v2": (2_140_000_000, 2_140_000_000 + BLOCK),
+    "strong-v2": (2_150_000_000, 2_150_000_000 + BLOCK),
+    "gusty-v2": (2_160_000_000, 2_160_000_000 + BLOCK),
     "sidewind-sweep": (2_130_000_000, 2_130_000_000 + BLOCK),
     "user": (3_000_000_000, 4_000_000_000),
 }
 """name -> [first, end) of its seeds."""
+
+RETIRED: dict[str, tuple[int, int]] = {
+    "v0 sets": (2_000_000_000, 2_000_000_000 + BLOCK),
+    "v1 validation sets": (1_100_000_000, 1_130_000_000),
+    "v1 test sets": (2_100_000_000, 2_130_000_000),
+}
+"""Seed ranges of retired sets: no range in ``SEED_RANGES`` may overlap them."""
 
 TRAINING_SEED_LIMIT = SEED_RANGES["training"][1]
 MAX_TRAIN_SEED = 10**8  # train.py --seed; its sub-environments use seed .. seed + n_envs - 1

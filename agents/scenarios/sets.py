@@ -5,15 +5,18 @@ Each set draws its scenarios from a wind distribution with the seeds of its own 
 ``distribution.sample(np.random.default_rng(seed))``, the draw of an environment reset with
 that seed.  Test sets and their validation sets (where the best constant gamma is chosen):
 
-* ``random-v1`` / ``validation-random-v1`` (1000 each): the default
-  :class:`~deploy_env.wind.distribution.WindDistribution` (backwind +-12, sidewind +-15 m/s),
-  no gust, no turbulence;
-* ``strong-v1`` / ``validation-strong-v1``: backwind +-18, sidewind +-25 m/s (``STRONG_WIND``):
-  where no single gamma is best for every wind;
-* ``gusty-v1`` / ``validation-gusty-v1``: the default mean winds plus a 1-cosine gust and Dryden
-  turbulence (``WindDistribution(gust=True, turbulence=True)``);
+* ``random-v2`` / ``validation-random-v2`` (1000 each): the winds of ``WingDeploy-v2`` (the
+  default :class:`~deploy_env.wind.distribution.WindDistribution`: backwind +-15, sidewind +-18
+  m/s), no gust, no turbulence;
+* ``strong-v2`` / ``validation-strong-v2``: the winds of ``WingDeployStrong-v2`` (backwind +-18,
+  sidewind +-25 m/s);
+* ``gusty-v2`` / ``validation-gusty-v2``: the winds of ``WingDeployGusty-v2`` (the default mean
+  winds plus a 1-cosine gust and Dryden turbulence);
 * ``sidewind-sweep`` (v1, 41): steady sidewind (0, s, 0), s = 0, 0.5, ..., 20 m/s; its
-  validation set is ``validation-random-v1``.
+  validation set is ``validation-random-v2``.
+
+Each family's distribution is the registered variant's (:mod:`deploy_env.envs.variants`): one
+declaration.  The v1 sets (the narrower v1 default winds) are retired with their seed ranges.
 
 ``python -m agents.scenarios --write`` regenerates every JSON copy (one command, e.g. after a
 change of the wind sampling; bump the version in ``FAMILIES`` when the numbers change);
@@ -31,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from agents.scenarios.seeds import seed_base, seeds
+from deploy_env.envs.variants import STRONG_WIND, VARIANTS  # noqa: F401  (STRONG_WIND re-exported)
 from deploy_env.wind.distribution import WindDistribution
 
 FORMAT = "deploy-env-scenarios"
@@ -105,12 +109,6 @@ def sampled_scenarios(distribution: WindDistribution, seed_range: str, count: in
     return out
 
 
-STRONG_WIND = WindDistribution(backwind=(-18.0, 18.0), sidewind=(-25.0, 25.0))
-"""The winds of ``strong-v1``: beyond the default distribution, where no single gamma is best
-for every wind (the best constant gamma loses episodes to the roll limit that the per-scenario
-oracle saves by releasing early)."""
-
-
 @dataclass(frozen=True)
 class Family:
     """A wind distribution shipped as a test set and a validation set."""
@@ -121,18 +119,11 @@ class Family:
 
 
 FAMILIES = {
-    "random": Family(
-        WindDistribution,
-        "the default WindDistribution (backwind +-12, sidewind +-15 m/s); no gust, no turbulence",
-    ),
+    "random": Family(lambda: VARIANTS["WingDeploy"].wind, VARIANTS["WingDeploy"].text, 2),
     "strong": Family(
-        lambda: STRONG_WIND, "backwind +-18, sidewind +-25 m/s; no gust, no turbulence"
+        lambda: VARIANTS["WingDeployStrong"].wind, VARIANTS["WingDeployStrong"].text, 2
     ),
-    "gusty": Family(
-        lambda: WindDistribution(gust=True, turbulence=True),
-        "the default mean winds plus 1-cosine gusts (peak 0-8 m/s, horizontal) and Dryden "
-        "turbulence (W20 0-15 m/s, 50 m)",
-    ),
+    "gusty": Family(lambda: VARIANTS["WingDeployGusty"].wind, VARIANTS["WingDeployGusty"].text, 2),
 }
 SWEEP_VERSION = 1
 
@@ -162,7 +153,7 @@ def _sidewind_sweep() -> ScenarioSet:
 
 
 GENERATORS: dict[str, Callable[[], ScenarioSet]] = {"sidewind-sweep": _sidewind_sweep}
-VALIDATION_FOR: dict[str, str] = {"sidewind-sweep": "validation-random-v1"}
+VALIDATION_FOR: dict[str, str] = {"sidewind-sweep": "validation-random-v2"}
 for _fam, _f in FAMILIES.items():
     _test, _val = f"{_fam}-v{_f.version}", f"validation-{_fam}-v{_f.version}"
     GENERATORS[_test] = lambda fam=_fam: _family_set(fam, False)
@@ -170,7 +161,7 @@ for _fam, _f in FAMILIES.items():
     VALIDATION_FOR[_test] = _val
 ALIASES = {f"sidewind-sweep-v{SWEEP_VERSION}": "sidewind-sweep"}
 SCENARIO_SETS = tuple(GENERATORS)
-DEFAULT_VALIDATION = "validation-random-v1"
+DEFAULT_VALIDATION = "validation-random-v2"
 """The validation set of a scenario set that has none of its own (a user file): the default
 wind distribution's."""
 

@@ -1,6 +1,6 @@
 """What runs inside ``model.learn``: the SB3 logger (progress.csv continued on resume), the
 callback (a plain tqdm bar; validation and checkpoints at rollout starts) and :class:`Run`, the
-state of a run: validation on the validation scenarios (seed range ``validation-random-v1``),
+state of a run: validation on the validation scenarios (seed range ``validation-random-v2``),
 the best model (``best/``), periodic checkpoints."""
 
 from __future__ import annotations

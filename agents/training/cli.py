@@ -136,7 +136,7 @@ def build_parser() -> argparse.ArgumentParser:
     lim = LIMITS
     p = Parser(
         prog="train.py",
-        description="Train an SB3 agent on deploy_env/WingDeploy-v1 and compare it with the "
+        description="Train an SB3 agent on deploy_env/WingDeploy-v2 and compare it with the "
         "best constant gamma (chosen on the validation scenarios) and the oracle on held-out "
         "scenarios.",
     )

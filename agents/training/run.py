@@ -9,7 +9,7 @@ training episode draws from the ``training`` seed range (:mod:`agents.scenarios.
 Scenario sets, each from its own seed range, disjoint from training and from each other:
 
 * validation (``--val-episodes``, default 200): the first scenarios of the default wind
-  distribution on the ``validation-random-v1`` seeds (the shipped ``validation-random-v1``):
+  distribution on the ``validation-random-v2`` seeds (the shipped ``validation-random-v2``):
   model selection (``best/``) and the choice of the best constant gamma;
 * held-out evaluation (``--eval-episodes``, default 200): the ``evaluation`` seeds.
 
@@ -54,14 +54,14 @@ from agents.training.checkpoint import (
 )
 from agents.training.hyperparams import make_model, normalize_kwargs
 
-VALIDATION_RANGE = "validation-random-v1"
+VALIDATION_RANGE = "validation-random-v2"
 EVALUATION_RANGE = "evaluation"
 RUN_FILES = ("results.json", "checkpoints", "best", "progress.csv", "tb", MODEL_FILE, VECNORM_FILE)
 
 
 # ------------------------------------------------------------------------------ scenarios
 def validation_scenarios(n: int) -> list[dict]:
-    """The first n scenarios of ``validation-random-v1`` (default wind distribution)."""
+    """The first n scenarios of ``validation-random-v2`` (default wind distribution)."""
     from deploy_env.wind.distribution import WindDistribution
 
     return sampled_scenarios(WindDistribution(), VALIDATION_RANGE, n)
@@ -176,7 +176,7 @@ def train(args, hp, config: dict, on_validate=None) -> dict:
     import torch
 
     torch.set_num_threads(args.threads)
-    env_kwargs: dict = {}  # the task evaluated: the default WingDeploy-v1
+    env_kwargs: dict = {}  # the task evaluated: the default WingDeploy-v2
     train_env_kwargs: dict = dict(hp.get("env_kwargs") or {})
     for s in (args.seed, args.seed + args.n_envs - 1):
         check_training_seed(s)

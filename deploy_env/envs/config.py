@@ -1,6 +1,6 @@
 """The task's configuration: the environment arguments and the reset options, validated.
 
-:func:`make_config` turns the keyword arguments of ``gym.make("deploy_env/WingDeploy-v1", ...)``
+:func:`make_config` turns the keyword arguments of ``gym.make("deploy_env/WingDeploy-v2", ...)``
 (and of the vector envs) into a frozen :class:`TaskConfig`; :func:`validate_options` checks
 ``reset(options=...)``.  Every number goes through :mod:`deploy_env.checks` (a bool or a string
 is not a number; numpy scalars are), so each error is a ``ValueError`` that names the argument,

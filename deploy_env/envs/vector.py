@@ -1,7 +1,7 @@
 """Native vectorized twins of :class:`~deploy_env.envs.wing_deploy.WingDeployEnv`.
 
 * :class:`WingDeployVectorEnv`: a ``gymnasium.vector.VectorEnv`` (the ``vector_entry_point``
-  of ``deploy_env/WingDeploy-v1``), autoreset modes NEXT_STEP (default) and SAME_STEP.
+  of ``deploy_env/WingDeploy-v2``), autoreset modes NEXT_STEP (default) and SAME_STEP.
 * :class:`~deploy_env.envs.sb3.WingDeploySB3VecEnv` (its own module, so that importing
   the environment does not import torch): a ``stable_baselines3`` ``VecEnv`` over the same
   batch.

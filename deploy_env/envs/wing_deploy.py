@@ -120,7 +120,9 @@ class WingDeployEnv(gym.Env):
     ## Starting state
     Launch: level, heading north at ``launch_speed`` (30 m/s relative to the ground), wings
     stowed and at rest, transmission released until the first action.  The wind of the episode
-    is drawn from ``wind`` (default: sidewind uniform in +-15 m/s, head/backwind in +-12 m/s);
+    is drawn from ``wind`` (default: sidewind uniform in +-18 m/s, head/backwind in +-15 m/s;
+    the registered variants ``WingDeployStrong-v2`` and ``WingDeployGusty-v2`` differ only in
+    it, see :mod:`deploy_env.envs.variants`);
     ``randomize`` adds launch speed, air density, spring preload and stiffness.
 
     ## Episode end
@@ -158,6 +160,11 @@ class WingDeployEnv(gym.Env):
     ``turbulence``, ``air_density``, ``spring_preload``, ``stiffness``.
 
     ## Version History
+    * v2: wider default winds (backwind +-15, sidewind +-18 m/s, from +-12 and +-15: under
+      v1's a constant gamma was within 0.16 % of the per-scenario best, so the default task left
+      a policy nothing to learn); the variants ``WingDeployStrong-v2`` (backwind +-18, sidewind
+      +-25 m/s) and ``WingDeployGusty-v2`` (gusts and turbulence) registered as ids.  The
+      dynamics are v1's.
     * v1: the dynamics of the note's trade-off (docs/MODEL.md, docs/findings.md): the
       transmission is a slip clutch of finite torque (2.0 N m; ``slip_time`` and
       ``slip_energy`` in the final info; with it an engagement slips instead of jumping, so
@@ -236,6 +243,6 @@ def _known_kwargs(kwargs: dict) -> dict:
     unknown = set(kwargs) - set(ARGUMENTS)
     if unknown:
         raise TypeError(
-            f"unknown argument(s) {sorted(unknown)}; WingDeploy-v1 takes {list(ARGUMENTS)}"
+            f"unknown argument(s) {sorted(unknown)}; WingDeploy-v2 takes {list(ARGUMENTS)}"
         )
     return kwargs

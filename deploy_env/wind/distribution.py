@@ -235,8 +235,10 @@ class WindDistribution:
     Ranges are ``(lo, hi)``, drawn uniformly (``lo == hi`` fixes the value).
 
     * ``backwind``: north component of the mean wind (m/s; + from behind, the launch being toward
-      north, - a headwind), default (-12, 12).
-    * ``sidewind``: east component (m/s; + from the port side), default (-15, 15).
+      north, - a headwind), default (-15, 15).
+    * ``sidewind``: east component (m/s; + from the port side), default (-18, 18).  (Until
+      ``WingDeploy-v1`` the defaults were +-12 and +-15 m/s: a constant gamma was then nearly
+      optimal for every wind; see :mod:`deploy_env.envs.variants`.)
     * ``vertical``: down component (m/s; + a downdraft), default (0, 0).
     * ``gust``: whether to draw a 1-cosine gust (default False); if on, it is present with
       probability ``gust_probability`` (default 1), its peak magnitude is uniform in
@@ -257,8 +259,8 @@ class WindDistribution:
     declarations (``WindComponent.ranges``, ``flags``, ``numbers``).
     """
 
-    backwind: tuple[float, float] = (-12.0, 12.0)
-    sidewind: tuple[float, float] = (-15.0, 15.0)
+    backwind: tuple[float, float] = (-15.0, 15.0)
+    sidewind: tuple[float, float] = (-18.0, 18.0)
     vertical: tuple[float, float] = (0.0, 0.0)
     gust: bool = False
     gust_probability: float = 1.0
