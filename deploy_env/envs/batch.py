@@ -239,6 +239,19 @@ class DeploymentBatch:
         )
         self.scenarios[i] = {k: scen[k] for k in SCENARIO_KEYS}
 
+    # ---- copy (planners: branch a deployment and try another action sequence from there)
+    SLOT_ARRAYS = ("X", "MODE", "MET", "T", "P", "W", "DT", "SCHED", "steps", "prev")
+    """Every per-deployment array: a deployment is these rows and its scenario, nothing else."""
+
+    def copy_slot(self, src: int, dst) -> None:
+        """Make deployment(s) ``dst`` (an index or an index array) exact copies of ``src``:
+        stepped with the same actions they give the same data bit for bit."""
+        for name in self.SLOT_ARRAYS:
+            a = getattr(self, name)
+            a[dst] = a[src]
+        for d in np.atleast_1d(dst):
+            self.scenarios[int(d)] = self.scenarios[src]
+
     # ---- step
     def step(self, actions: np.ndarray, active: np.ndarray):
         """Advance the active sub-environments one control interval (one compiled call).

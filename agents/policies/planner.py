@@ -1,0 +1,176 @@
+"""A clairvoyant closed-loop planner: the ceiling of any transmission policy on a scenario.
+
+It knows the scenario (the whole wind, gusts and turbulence included) and searches sequences
+of engage / release actions, re-engagement included, by *rollout* (Bertsekas, "Rollout
+algorithms", 1997; Bertsekas, "Reinforcement Learning and Optimal Control", 2019, ch. 2): at
+every ``every``-th control instant it branches the deployment (an exact copy,
+:meth:`~deploy_env.envs.batch.DeploymentBatch.copy_slot`), tries both actions now, each
+followed by every base continuation, runs each branch to the end, and takes the action of the
+best branch.  The base continuations are the note's rule from the current state on, for each
+gamma of ``gammas``: engaged while the mean hinge angle is below gamma, then released for good
+(the latch of :class:`~agents.policies.fixed_gamma.FixedGamma`); gamma = 0 is "released from
+now on", gamma = ``NEVER`` "engaged from now on".  A branch that starts released and then
+follows a gamma above the current angle re-engages the transmission.
+
+Guarantees (tested): every branch is simulated exactly, so the planner's return is at least
+that of the best first-instant branch, which includes FixedGamma(gamma) for every gamma of the
+grid and of ``extra_gammas`` (pass the open-loop oracle's gamma to have the planner at least
+as good as the oracle); and the return never falls from one decision to the next, since the
+branch followed so far (with its latch) is always among the candidates.
+
+Cost: per decision 2 x (len(gammas) + extras) + 1 branches run to the end, side by side in one
+batch; with the default 13 gammas and a decision every 2 steps, about 1-3 s a scenario.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from agents.evaluation import FINAL_KEYS, scenario_options
+from agents.policies.fixed_gamma import GAMMA0_DEG, OBS_Q9, OBS_Q10, check_gamma
+from deploy_env import checks
+from deploy_env.envs.batch import DeploymentBatch, make_config, validate_options
+from deploy_env.physics.constraints import MODE_ENGAGED
+from deploy_env.physics.state import STATE
+
+NEVER = 1e9  # a gamma never reached: "engaged from now on"
+DEFAULT_GAMMAS = tuple(float(g) for g in np.arange(0.0, 121.0, 10.0)) + (NEVER,)
+
+
+def _mean_deg(obs: np.ndarray) -> np.ndarray:
+    """The mean hinge angle (deg) as FixedGamma reads it from the observation."""
+    o = np.asarray(obs, dtype=np.float64)
+    return 0.5 * (o[:, OBS_Q9] + o[:, OBS_Q10]) * GAMMA0_DEG
+
+
+class ClairvoyantPlanner:
+    """Rollout planner over engage / release sequences (see the module docstring).
+
+    ``gammas``: the base continuations' release angles (deg; ``NEVER`` allowed);
+    ``every``: decide every ``every`` control steps (between decisions it follows the chosen
+    branch's rule); ``horizon_s``: no new decisions after this time (s; the chosen rule is then
+    followed to the end).
+    """
+
+    def __init__(
+        self,
+        env_kwargs: dict | None = None,
+        *,
+        gammas: Sequence[float] = DEFAULT_GAMMAS,
+        every: int = 2,
+        horizon_s: float | None = None,
+    ):
+        self.cfg = make_config(**(env_kwargs or {}))
+        g = [NEVER if float(x) >= NEVER else check_gamma(x) for x in gammas]
+        if not g:
+            raise ValueError("gammas must hold at least one release angle")
+        self.gammas = tuple(g)
+        self.every = checks.integer("every (control steps)", every, 1, 1000)
+        self.horizon_s = (
+            self.cfg.deadline
+            if horizon_s is None
+            else checks.number("horizon_s", horizon_s, 0.0, self.cfg.deadline, unit="s")
+        )
+
+    def plan(self, scenario: dict, extra_gammas: Sequence[float] = ()) -> dict:
+        """One planned episode of ``scenario``: its record (keys as
+        :func:`~agents.evaluation.evaluate`'s) plus ``actions`` (the action of every step),
+        ``switches`` (number of action changes) and ``reengaged`` (an engagement after a
+        release)."""
+        cfg = self.cfg
+        if "seed" not in scenario:
+            raise ValueError("the scenario has no 'seed'")
+        opts = validate_options(scenario_options(scenario), cfg)
+        gam = np.array(self.gammas + tuple(check_gamma(x) for x in extra_gammas))
+        nb = 2 * gam.size + 1  # branches: (action now, gamma) pairs and the incumbent
+        batch = DeploymentBatch(cfg, 1 + nb)
+        batch.reset_one(0, np.random.default_rng(int(scenario["seed"])), opts)
+        max_steps = cfg.max_steps + 10
+        first = np.concatenate([np.zeros(gam.size, np.int64), np.ones(gam.size, np.int64)])
+        branch_gamma = np.concatenate([gam, gam])
+        # the incumbent rule: (gamma, latched); initially the best FixedGamma is found at t = 0
+        inc_gamma, inc_latched = NEVER, False
+        obs = batch.observe()
+        total, actions, release = 0.0, [], -1.0
+        step = 0
+        done, success, failure = False, False, -1
+        while not done:
+            decide = step % self.every == 0 and batch.T[0] < self.horizon_s - 1e-12
+            if decide:
+                a, inc_gamma, inc_latched = self._choose(
+                    batch, obs, first, branch_gamma, inc_gamma, inc_latched, max_steps
+                )
+            else:  # follow the chosen branch's rule
+                mean = _mean_deg(obs[:1])[0]
+                inc_latched = inc_latched or mean >= inc_gamma or inc_gamma <= 0.0
+                a = 0 if inc_latched else 1
+            if release < 0.0 and batch.MODE[0, MODE_ENGAGED] != 0 and a == 0:
+                release = float(np.degrees(batch.X[0, STATE.Q9 : STATE.Q9 + 2].mean()))
+            act = np.zeros(1 + nb, np.int64)
+            act[0] = a
+            live = np.zeros(1 + nb, bool)
+            live[0] = True
+            obs, r, term, succ, fail = batch.step(act, live)
+            total += float(r[0])
+            actions.append(a)
+            step += 1
+            done = bool(term[0]) or int(batch.steps[0]) >= max_steps
+            success, failure = bool(succ[0]), int(fail[0])
+        rec = batch.final_info(0, success, failure)
+        rec = {k: rec[k] for k in FINAL_KEYS}
+        acts = np.array(actions)
+        switches = int(np.count_nonzero(np.diff(acts)))
+        on = np.flatnonzero(acts == 1)
+        off = np.flatnonzero(acts == 0)
+        reengaged = bool(off.size and on.size and on.max() > off.min())
+        return rec | {
+            "return": total,
+            "length": step,
+            "release_deg": release,
+            "truncated": not bool(term[0]),
+            "actions": acts.tolist(),
+            "switches": switches,
+            "reengaged": reengaged,
+        }
+
+    # ------------------------------------------------------------------ one decision
+    @staticmethod
+    def _choose(batch, obs, first, branch_gamma, inc_gamma, inc_latched, max_steps):
+        """Run every branch from deployment 0's state to the end; return the best branch's
+        action now and its rule from the next step on (gamma, latched).  Branch order (the
+        tie-break: the first best): the incumbent, then (released now, gamma) and (engaged
+        now, gamma)."""
+        nb = batch.n - 1
+        slots = np.arange(1, 1 + nb)
+        batch.copy_slot(0, slots)
+        mean0 = _mean_deg(obs[:1])[0]
+        # branch 0 (slot 1): the incumbent rule with its latch; then the (first, gamma) pairs
+        g = np.concatenate([[inc_gamma], branch_gamma])
+        latched = np.zeros(nb, bool)
+        latched[0] = inc_latched or mean0 >= inc_gamma or inc_gamma <= 0.0
+        a0 = np.concatenate([[0 if latched[0] else 1], first])
+        # a branch that starts released latches a gamma already passed (it never re-engages
+        # toward an angle below it) and follows its gamma otherwise
+        latched[1:] = (mean0 >= g[1:]) | (g[1:] <= 0.0)
+        latched_now = latched.copy()
+        ret = np.zeros(1 + nb)
+        live = np.zeros(1 + nb, bool)
+        live[1:] = True
+        act = np.zeros(1 + nb, np.int64)
+        act[1:] = a0
+        o = obs.copy()
+        firstly = True
+        while live.any():
+            if not firstly:
+                mean = _mean_deg(o[1:])
+                latched |= (mean >= g) | (g <= 0.0)
+                act[1:] = np.where(latched, 0, 1)
+            firstly = False
+            o, r, term, _, _ = batch.step(act, live)
+            ret[live] += r[live]
+            live &= ~term & (batch.steps < max_steps)
+        best = int(np.argmax(ret[1:]))  # the first maximum: the incumbent wins ties
+        # the rule from the next step on: the branch's gamma and its latch at the decision
+        return int(a0[best]), float(g[best]), bool(latched_now[best])

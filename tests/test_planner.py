@@ -1,0 +1,96 @@
+"""The clairvoyant planner: branches are exact copies, its plan replays in the env to the same
+return, and it is never worse than the fixed gammas it starts from."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agents.evaluation import evaluate, scenario_options
+from agents.policies.fixed_gamma import FixedGamma
+from agents.policies.planner import NEVER, ClairvoyantPlanner
+from deploy_env.envs.batch import DeploymentBatch, make_config, validate_options
+from deploy_env.envs.wing_deploy import WingDeployEnv
+
+SCENARIOS = [
+    {"seed": 3_000_000_001, "wind": [8.0, -19.0, 0.0]},  # strong sidewind: a wing lags
+    {"seed": 3_000_000_002, "wind": [14.0, -9.0, 0.0]},
+    {
+        "seed": 3_000_000_003,
+        "wind": [-5.0, 12.0, 0.0],
+        "gust": {"peak": [0.0, 6.0, 0.0], "start": 5.0, "half_length": 10.0},
+        "turbulence": {"w20": 10.0, "altitude": 50.0},
+    },
+]
+
+
+def test_copy_slot_gives_the_same_data_bit_for_bit():
+    cfg = make_config()
+    batch = DeploymentBatch(cfg, 3)
+    s = SCENARIOS[2]
+    batch.reset_one(0, np.random.default_rng(s["seed"]), validate_options(scenario_options(s), cfg))
+    rng = np.random.default_rng(0)
+    live = np.array([True, False, False])
+    for _ in range(20):
+        batch.step(rng.integers(0, 2, 3), live)
+    batch.copy_slot(0, np.array([1, 2]))
+    live[:] = True
+    for _ in range(60):
+        a = np.full(3, int(rng.integers(0, 2)))
+        obs, r, term, _, _ = batch.step(a, live)
+        assert np.array_equal(obs[0], obs[1]) and np.array_equal(obs[0], obs[2])
+        assert r[0] == r[1] == r[2]
+        live &= ~term
+    for name in DeploymentBatch.SLOT_ARRAYS:
+        a = getattr(batch, name)
+        assert np.array_equal(a[0], a[1]) and np.array_equal(a[0], a[2]), name
+
+
+def test_slot_arrays_cover_every_per_deployment_array():
+    batch = DeploymentBatch(make_config(), 5)
+    per_slot = {
+        k
+        for k, v in vars(batch).items()
+        if isinstance(v, np.ndarray)
+        and v.ndim >= 1
+        and v.shape[0] == 5
+        and k not in ("_out", "_obs")
+    }
+    assert per_slot == set(DeploymentBatch.SLOT_ARRAYS)
+
+
+def _replay(scenario, actions):
+    env = WingDeployEnv()
+    env.reset(seed=scenario["seed"], options=scenario_options(scenario))
+    total, info = 0.0, {}
+    for a in actions:
+        _, r, term, trunc, info = env.step(int(a))
+        total += r
+        if term or trunc:
+            break
+    return total, info
+
+
+@pytest.mark.parametrize("k", range(len(SCENARIOS)))
+def test_plan_replays_and_beats_its_fixed_gammas(k):
+    s = SCENARIOS[k]
+    gammas = (0.0, 40.0, 80.0, 120.0, NEVER)
+    planner = ClairvoyantPlanner(gammas=gammas, every=8)
+    rec = planner.plan(s, extra_gammas=[97.0])
+    total, info = _replay(s, rec["actions"])
+    assert total == rec["return"]  # the plan is a real episode, bit for bit
+    assert info["success"] == rec["success"] and info["t_B"] == rec["t_B"]
+    for g in (0.0, 40.0, 80.0, 97.0, 120.0):
+        (fg,) = evaluate(FixedGamma(g), [s])
+        assert rec["return"] >= fg["return"], (g, rec["return"], fg["return"])
+
+
+def test_planner_refuses_bad_arguments():
+    with pytest.raises(ValueError, match="every"):
+        ClairvoyantPlanner(every=0)
+    with pytest.raises(ValueError, match="gamma"):
+        ClairvoyantPlanner(gammas=(-5.0,))
+    with pytest.raises(ValueError, match="horizon_s"):
+        ClairvoyantPlanner(horizon_s=-1.0)
+    with pytest.raises(ValueError, match="seed"):
+        ClairvoyantPlanner().plan({"wind": [0.0, 0.0, 0.0]})
