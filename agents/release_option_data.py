@@ -6,11 +6,11 @@ train.py's 0 .. 1e8 and from the benchmark's 2e9 + k):
 * ``train``: ``STRONG_WIND`` (backwind +-18, sidewind +-25 m/s), seeds 4e8 + k, plus the corner
   where an early release matters (backwind 0..18, |sidewind| 17..25 m/s; ``scripts/wind_rule.py``)
   with seeds 4.5e8 + k (positive sidewind) and 4.6e8 + k (negative);
-* ``train-random``: the default ``WindDistribution``, seeds 4.7e8 + k (the fine choice of a
-  late gamma, where ``random-v0``'s small margin lies);
+* ``train-random``: the default ``WindDistribution`` (``WingDeploy-v2``'s winds: backwind +-15,
+  sidewind +-18 m/s), 1500 draws, seeds 4.7e8 + k;
 * ``val``: ``STRONG_WIND``, seeds 6e8 + k (model selection and the best constant gamma);
-* ``val-random``: the default ``WindDistribution``, seeds 7e8 + k (the best constant gamma for
-  ``random-v0``).
+* ``val-random``: the default ``WindDistribution``, 1000 draws, seeds 7e8 + k (model selection
+  for ``random-v2``).
 
 A sweep (:func:`sweep`) runs ``FixedGamma(g)`` for every g of a grid on every scenario
 (``agents.evaluation.GammaSweep``) and records the return and success of each, and the
@@ -47,9 +47,9 @@ POOLS = {
     # name: [(distribution, first seed, count), ...]
     "train": [(STRONG_WIND, 400_000_000, 1200), (CORNER_POS, 450_000_000, 300),
               (CORNER_NEG, 460_000_000, 300)],
-    "train-random": [(WindDistribution(), 470_000_000, 600)],
+    "train-random": [(WindDistribution(), 470_000_000, 1500)],
     "val": [(STRONG_WIND, 600_000_000, 1000)],
-    "val-random": [(WindDistribution(), 700_000_000, 500)],
+    "val-random": [(WindDistribution(), 700_000_000, 1000)],
 }  # fmt: skip
 
 

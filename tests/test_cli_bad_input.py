@@ -76,6 +76,12 @@ def bench(*argv):
     run_cli(benchmark_cli.main, [*argv, *base])
 
 
+def headroom(*argv):
+    from agents.benchmark import headroom as headroom_cli
+
+    run_cli(headroom_cli.main, list(argv))
+
+
 def script(name, *argv):
     import importlib.util
 
@@ -380,6 +386,37 @@ BAD_INPUT_CASES = [
         lambda: script("bench_eval", "--json", a_symlink()),
         SystemExit,
         r"^scripts/bench_eval.py: error: --json .*: is a symbolic link",
+    ),
+    # --- python -m agents.benchmark.headroom
+    (
+        "headroom --variants an unknown variant",
+        lambda: headroom("--variants", "calm"),
+        SystemExit,
+        r"^python -m agents.benchmark.headroom: error: --variants: unknown variant 'calm'",
+    ),
+    (
+        "headroom --episodes 0",
+        lambda: headroom("--episodes", "0"),
+        SystemExit,
+        r"^python -m agents.benchmark.headroom: error: --episodes must be .*>= 1",
+    ),
+    (
+        "headroom --plan-every 0",
+        lambda: headroom("--plan-every", "0"),
+        SystemExit,
+        r"error: --plan-every must be .*>= 1",
+    ),
+    (
+        "headroom --policies release: a missing file",
+        lambda: headroom("--policies", "release:/nonexistent/seed0.json"),
+        SystemExit,
+        r"error: policy 'release:/nonexistent/seed0.json': run directory .* not found",
+    ),
+    (
+        "headroom --json a directory",
+        lambda: headroom("--json", str(_scratch())),
+        SystemExit,
+        r"error: output .*: is a directory",
     ),
 ]
 

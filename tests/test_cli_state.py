@@ -155,6 +155,7 @@ def test_sigterm_during_training_keeps_the_checkpoint_and_resumes(tmp_path, monk
         ["train.py"],
         ["-m", "agents.benchmark"],
         ["-m", "agents.scenarios"],
+        ["-m", "agents.benchmark.headroom"],
         ["scripts/tune.py"],
         ["scripts/wind_rule.py"],
         ["scripts/bench_eval.py"],

@@ -94,3 +94,45 @@ def test_planner_refuses_bad_arguments():
         ClairvoyantPlanner(horizon_s=-1.0)
     with pytest.raises(ValueError, match="seed"):
         ClairvoyantPlanner().plan({"wind": [0.0, 0.0, 0.0]})
+
+
+def test_headroom_command_end_to_end(tmp_path, capsys):
+    """The headroom command on a few scenarios: its rows, and the planner at least the oracle
+    and the oracle at least the best constant on every scenario they share."""
+    import json
+
+    from agents.benchmark import headroom
+
+    out = tmp_path / "h.json"
+    rc = headroom.main(
+        ["--variants", "strong", "--episodes", "4", "--validation-episodes", "3",
+         "--plan-episodes", "2", "--plan-every", "20", "--json", str(out),
+         "--markdown", str(tmp_path / "h.md")]
+    )  # fmt: skip
+    assert rc == 0
+    data = json.loads(out.read_text())
+    (v,) = data["variants"]
+    assert v["variant"] == "deploy_env/WingDeployStrong-v2" and v["test_set"] == "strong-v2"
+    const, oracle = v["rows"][:2]
+    assert const["episodes"] == oracle["episodes"] == 4
+    assert oracle["delta_return"] >= 0.0 and oracle["mean_return"] >= const["mean_return"]
+    c2, o2, plan = v["planner_rows"]
+    assert plan["episodes"] == 2 and plan["mean_return"] >= o2["mean_return"]
+    assert "clairvoyant planner" in (tmp_path / "h.md").read_text()
+    assert "best constant" in capsys.readouterr().out
+
+
+def test_release_kind_runs_a_policy_file(tmp_path):
+    """``release:FILE`` in the benchmark's registry: a constant-choice option file behaves as
+    FixedGamma of its angle."""
+    from agents.benchmark.specs import parse_policies
+    from agents.policies.release_option import ConstantChooser, ReleaseOption
+
+    grid = np.arange(1.0, 121.0)
+    path = tmp_path / "seed0.json"
+    ReleaseOption(ConstantChooser(69), grid, k=2).save(path)  # grid[69] = 70 deg
+    (spec,) = parse_policies([f"release:{path}"])
+    (worker,) = spec.worker_specs()
+    recs = spec.impl.run(worker, SCENARIOS[:2], {}, 8)
+    ref = evaluate(FixedGamma(70.0), SCENARIOS[:2])
+    assert [r["return"] for r in recs] == [r["return"] for r in ref]

@@ -8,6 +8,8 @@ description plus scenarios into episode records (``run``, in any process).  Kind
 * ``best-constant`` (always benchmarked, the reference): the best constant gamma of the 1-deg
   grid, chosen on the validation set paired with the scenario set, run as a FixedGamma;
 * ``oracle[:STEP]``: the best gamma per scenario on a STEP grid (knows the scenario);
+* ``release:FILE[,FILE...]``: release-option policies (:mod:`agents.policies.release_option`,
+  one JSON file per training seed, a glob allowed);
 * ``ALGO:RUN_DIR[,RUN_DIR...]`` (ALGO in :data:`agents.policies.learned.ALGOS`, or
   ``learned``: the algorithm of each run's config.json), RUN_DIR a glob allowed: one training
   seed per run directory.
@@ -253,6 +255,34 @@ class Learned(PolicyKind):
                 torch.set_num_threads(1)
             _LEARNED_CACHE[key] = load_policy(worker["run_dir"], algo=worker["algo"])
         return evaluate(_LEARNED_CACHE[key], scenarios, env_kwargs, slots=slots)
+
+
+@register
+class Release(PolicyKind):
+    """A release-option policy (a learned choice of gamma, released on angle) per file."""
+
+    name = "release"
+    prefixes = ("release",)
+
+    def parse(self, prefix, arg, token, options):
+        if not arg:
+            raise BenchmarkError(f"policy {token!r}: give the policy file(s), release:FILE")
+        return [PolicySpec(token, self.name, {}, runs=_expand_runs(token, arg))]
+
+    def worker_specs(self, spec):
+        return [{"kind": self.name, "path": r} for r in spec.runs]
+
+    def describe(self, spec):
+        return {"files": list(spec.runs)}
+
+    def run(self, worker, scenarios, env_kwargs, slots):
+        from agents.policies.release_option import ReleaseOption
+
+        try:
+            policy = ReleaseOption.load(worker["path"])
+        except (OSError, ValueError, KeyError) as e:
+            raise BenchmarkError(f"release policy {worker['path']}: {e}") from None
+        return evaluate(policy, scenarios, env_kwargs, slots=slots)
 
 
 def _kind_of(prefix: str) -> PolicyKind | None:

@@ -1,0 +1,239 @@
+"""How much room each task variant leaves a policy: the headroom tables.
+
+    python -m agents.benchmark.headroom [--variants random,strong,gusty] [--episodes 300]
+        [--validation-episodes 300] [--plan-episodes 100] [--plan-every 4]
+        [--policies release:FILE,... ppo:RUN_DIR ...] [--json results/headroom.json]
+        [--markdown results/headroom.md]
+
+For each variant (its scenario family: ``random`` = ``WingDeploy-v2``, ``strong`` =
+``WingDeployStrong-v2``, ``gusty`` = ``WingDeployGusty-v2``), on the first ``--episodes``
+scenarios of its test set:
+
+* **best constant**: the best of the 1-deg grid over [0, 120] deg chosen on the first
+  ``--validation-episodes`` scenarios of its validation set (the honest baseline);
+* **open-loop oracle**: the best gamma of the same grid per scenario (knows the scenario);
+* **clairvoyant planner** (:class:`~agents.policies.planner.ClairvoyantPlanner`), on the first
+  ``--plan-episodes`` test scenarios, started from each scenario's oracle gamma, deciding every
+  ``--plan-every`` control steps: engage / release sequences, re-engagement included; the
+  ceiling of any policy (it knows the whole wind);
+* the policies of ``--policies`` (benchmark tokens, :mod:`agents.benchmark.specs`), each
+  training seed run on the test scenarios.
+
+Every row: success rate [Wilson 95 %], mean return, and the paired per-scenario return
+difference against the best constant [paired bootstrap 95 %] with the verdict; the planner's
+rows are on its subset, next to the constant and the oracle on the same subset.  Bad arguments
+are one line on stderr (exit status 2); ``--help`` writes nothing.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+
+import numpy as np
+
+from agents.benchmark.specs import BenchmarkError, parse_policies, prepare_learned
+from agents.cliutil import Parser, fail, sigterm_as_interrupt
+from agents.evaluation import summarize
+from agents.policies.oracle import constant_choice, gamma_sweep, oracle_records
+from agents.policies.planner import ClairvoyantPlanner
+from agents.scenarios import load_scenarios, validation_set_for
+from agents.scenarios.sets import FAMILIES
+from agents.stats import paired_difference_interval, verdict, wilson_interval
+from deploy_env import checks
+from deploy_env.envs.variants import VARIANTS
+from deploy_env.files import OutputPathError, atomic_write, check_output_path
+
+PROG = "python -m agents.benchmark.headroom"
+VARIANT_OF = {"random": "WingDeploy", "strong": "WingDeployStrong", "gusty": "WingDeployGusty"}
+
+
+def row(label: str, records: list[dict], reference: list[dict] | None) -> dict:
+    """One table row: success [Wilson], mean return, paired difference against ``reference``."""
+    s = summarize(records)
+    n = len(records)
+    wins = int(sum(bool(r["success"]) for r in records))
+    out = {
+        "policy": label,
+        "episodes": n,
+        "success_rate": s["success_rate"],
+        "success_ci": list(wilson_interval(wins, n)),
+        "mean_return": s["return"],
+    }
+    if reference is not None:
+        x = np.array([r["return"] for r in records])
+        y = np.array([r["return"] for r in reference])
+        d, ci = paired_difference_interval(x, y)
+        out |= {"delta_return": d, "delta_ci": list(ci), "verdict": verdict(ci)}
+    return out
+
+
+def variant_headroom(
+    family: str,
+    episodes: int,
+    validation_episodes: int,
+    plan_episodes: int,
+    plan_every: int,
+    policies: list,
+    log=print,
+) -> dict:
+    """The headroom of one variant (see the module docstring)."""
+    test_name = f"{family}-v{FAMILIES[family].version}"
+    val_name = validation_set_for(test_name)
+    test = load_scenarios(test_name)[:episodes]
+    val = load_scenarios(val_name)[:validation_episodes]
+    t0 = time.perf_counter()
+    grid, val_table = gamma_sweep(val)
+    choice = constant_choice(grid, val_table)
+    _, table = gamma_sweep(test)
+    j = int(np.flatnonzero(grid == choice["gamma_deg"])[0])
+    constant = table[j]
+    oracle = oracle_records(grid, table)
+    log(
+        f"{test_name}: best constant {choice['gamma_deg']:g} deg, sweeps {time.perf_counter() - t0:.0f} s"
+    )
+    label = f"best constant ({choice['gamma_deg']:g} deg, on {val_name})"
+    rows = [row(label, constant, None), row("open-loop oracle (1 deg)", oracle, constant)]
+    for spec in policies:
+        recs = [spec.impl.run(w, test, spec.env_kwargs, 64) for w in spec.worker_specs()]
+        for k, r in enumerate(recs):
+            rows.append(row(f"{spec.label} seed {k}" if len(recs) > 1 else spec.label, r, constant))
+        log(f"{test_name}: {spec.label} done")
+    plan_rows = []
+    if plan_episodes > 0:
+        m = min(plan_episodes, len(test))
+        planner = ClairvoyantPlanner(every=plan_every)
+        t1 = time.perf_counter()
+        plans = [
+            planner.plan(s, extra_gammas=[o["gamma"]])
+            for s, o in zip(test[:m], oracle[:m], strict=True)
+        ]
+        log(f"{test_name}: planner on {m} scenarios, {time.perf_counter() - t1:.0f} s")
+        c_m, o_m = constant[:m], oracle[:m]
+        plan_rows = [
+            row(f"best constant (first {m})", c_m, None),
+            row(f"open-loop oracle (first {m})", o_m, c_m),
+            row(f"clairvoyant planner (first {m}, every {plan_every} steps)", plans, c_m),
+        ]
+        gain = np.array([p["return"] - o["return"] for p, o in zip(plans, o_m, strict=True)])
+        plan_rows[-1] |= {
+            "beyond_oracle": int(np.sum(gain > 1e-9)),
+            "reengaged": int(sum(p["reengaged"] for p in plans)),
+            "saved_beyond_oracle": int(
+                sum(p["success"] and not o["success"] for p, o in zip(plans, o_m, strict=True))
+            ),
+        }
+    return {
+        "variant": VARIANTS[VARIANT_OF[family]].id,
+        "winds": VARIANTS[VARIANT_OF[family]].text,
+        "test_set": test_name,
+        "validation_set": val_name,
+        "best_constant_deg": choice["gamma_deg"],
+        "oracle_margin_pct": 100.0
+        * (summarize(oracle)["return"] - summarize(constant)["return"])
+        / abs(summarize(constant)["return"]),
+        "rows": rows,
+        "planner_rows": plan_rows,
+    }
+
+
+def _fmt_row(r: dict) -> str:
+    lo, hi = r["success_ci"]
+    delta = "-"
+    if "delta_return" in r:
+        dlo, dhi = r["delta_ci"]
+        delta = f"{r['delta_return']:+.4f} [{dlo:+.4f}, {dhi:+.4f}] {r['verdict']}"
+    return (
+        f"| {r['policy']} | {r['episodes']} | {r['success_rate']:.3f} [{lo:.3f}, {hi:.3f}] | "
+        f"{r['mean_return']:.4f} | {delta} |"
+    )
+
+
+def markdown(results: list[dict], command: str) -> str:
+    lines = [f"Headroom tables (`{command}`).", ""]
+    for v in results:
+        lines += [
+            f"**`{v['variant']}`** ({v['winds']}); test set `{v['test_set']}`, best constant "
+            f"chosen on `{v['validation_set']}`; the oracle's margin over the best constant: "
+            f"{v['oracle_margin_pct']:.2f} % of its return.",
+            "",
+            "| policy | episodes | success [95 % CI] | return | Δ return vs best constant [95 % CI] |",
+            "|---|---|---|---|---|",
+        ]
+        lines += [_fmt_row(r) for r in v["rows"] + v["planner_rows"]]
+        if v["planner_rows"]:
+            p = v["planner_rows"][-1]
+            lines += [
+                "",
+                f"The planner beats the oracle on {p['beyond_oracle']} of {p['episodes']} "
+                f"scenarios, re-engages in {p['reengaged']}, and completes "
+                f"{p['saved_beyond_oracle']} that the oracle does not.",
+            ]
+        lines.append("")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = Parser(
+        prog=PROG,
+        description="Headroom of each task variant: best constant gamma, "
+        "open-loop oracle, clairvoyant planner and learned policies.",
+    )
+    ap.add_argument("--variants", default="random,strong,gusty")
+    ap.add_argument("--episodes", type=int, default=300)
+    ap.add_argument("--validation-episodes", type=int, default=300)
+    ap.add_argument("--plan-episodes", type=int, default=100)
+    ap.add_argument("--plan-every", type=int, default=4)
+    ap.add_argument("--policies", nargs="*", default=[])
+    ap.add_argument("--json", default=None)
+    ap.add_argument("--markdown", default=None)
+    args = ap.parse_args(argv)
+    try:
+        families = [f.strip() for f in args.variants.split(",") if f.strip()]
+        for f in families:
+            if f not in VARIANT_OF:
+                raise ValueError(f"--variants: unknown variant {f!r}; known {list(VARIANT_OF)}")
+        if not families:
+            raise ValueError("--variants: give at least one of random, strong, gusty")
+        checks.integer("--episodes", args.episodes, 1, 1000)
+        checks.integer("--validation-episodes", args.validation_episodes, 1, 1000)
+        checks.integer("--plan-episodes", args.plan_episodes, 0, 1000)
+        checks.integer("--plan-every", args.plan_every, 1, 1000)
+        policies = prepare_learned(parse_policies(args.policies), {}) if args.policies else []
+        for path in (args.json, args.markdown):
+            if path is not None:
+                check_output_path(path)
+    except (ValueError, BenchmarkError, OutputPathError) as e:
+        raise fail(PROG, str(e)) from None
+    command = "python -m agents.benchmark.headroom " + " ".join(
+        sys.argv[1:] if argv is None else argv
+    )
+    try:
+        with sigterm_as_interrupt():
+            results = [
+                variant_headroom(
+                    f,
+                    args.episodes,
+                    args.validation_episodes,
+                    args.plan_episodes,
+                    args.plan_every,
+                    policies,
+                    log=lambda m: print(m, file=sys.stderr, flush=True),
+                )
+                for f in families
+            ]
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted; nothing written", file=sys.stderr)
+        return 130
+    text = markdown(results, command.strip())
+    print(text)
+    if args.json:
+        atomic_write(args.json, json.dumps({"command": command, "variants": results}, indent=1))
+    if args.markdown:
+        atomic_write(args.markdown, text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
