@@ -15,15 +15,24 @@ import sys
 import numpy as np
 import pytest
 
-from deploy_env.physics.constraints import FREE, LOCK, STOP, stop_release_acceleration
+from deploy_env.physics.constraints import (
+    FREE,
+    LOCK,
+    STOP,
+    TRANS_SLIP_NEG,
+    accelerations,
+    stop_release_acceleration,
+)
 from deploy_env.physics.dynamics import mass_matrix_and_forces
 from deploy_env.physics.integrator import (
     METRIC,
+    NO_ANGLE,
+    advance,
     new_metrics,
     set_transmission,
 )
 from deploy_env.physics.params import AircraftParams
-from deploy_env.physics.simulate import Schedule, simulate
+from deploy_env.physics.simulate import Schedule, _reference_segment, initial_state, simulate
 from deploy_env.physics.state import NU, SPEED, STATE
 from deploy_env.wind.field import wind_vector
 
@@ -285,3 +294,48 @@ def test_reference_stop_release_does_not_chatter(monkeypatch):
     r = simulate(p, Schedule(), wind=(0.0, 20.0, 0.0), method="reference", t_final=0.3)
     assert len(count) < 50 and r.time[-1] == pytest.approx(0.3)
     assert NU == 10
+
+
+# a stop crossed and recrossed inside one sub-step (a hypothesis draw of test_properties: UD,
+# rigid, wind (45, 0, 0), light turbulence): wing C on its stop, the clutch slipping; its
+# kinetic torque (1.6 N m) turns the inward-moving wing B at ~70 rad/s^2, and B would dip
+# below q = 0 and come back within the 5 ms sub-step, unseen at either end.  The rates meet
+# (EV_STICK) at the bottom of that dip: the clutch stuck there and held B below its stop.
+def _dip_through_the_stop():
+    p = AircraftParams(configuration="UD")
+    P = p.pack()
+    W = wind_vector(mean=(45.0, 0.0, 0.0))
+    x = initial_state(p, 0.0)
+    x[STATE.Q9] = 1.5e-6
+    x[STATE.U + SPEED.U9] = -0.031
+    mode = np.array([FREE, STOP, TRANS_SLIP_NEG], np.int64)
+    return p, P, W, x, mode
+
+
+def test_stop_crossed_and_recrossed_within_a_substep_is_caught():
+    """B reaches its stop at t* = (-u - sqrt(u^2 - 2 a q)) / a (a: its acceleration by the
+    slipping clutch, nearly constant over 5e-5 s), is stopped there (plastic), and the clutch
+    sticks: the slip time is t*.  The DOP853 reference, with the turning points of the event
+    functions among its events, agrees."""
+    p, P, W, x, mode = _dip_through_the_stop()
+    udot = np.empty(NU)
+    accelerations(x, 0.0, P, W, mode, p.rigid, udot)
+    q, u, a = x[STATE.Q9], x[STATE.U + SPEED.U9], udot[SPEED.U9]
+    assert a > 0.0 and u * u / (2.0 * a) > 2.0 * q  # the free path dips below 0
+    assert -u / a < 1e-3  # and turns back inside the first sub-step
+    t_stop = (-u - math.sqrt(u * u - 2.0 * a * q)) / a
+    sched = np.full(2, NO_ANGLE)
+    met = new_metrics()
+    advance(x, mode, met, 0.0, 5e-3, P, W, 5e-3, sched)
+    assert met[METRIC.STOP_IMPULSE] > 0.0  # B was stopped: a plastic impact
+    assert met[METRIC.SLIP_TIME] == pytest.approx(t_stop, rel=1e-6)  # measured 2.4e-8
+    assert x[STATE.Q9] == x[STATE.Q9 + 1]  # both left the stop together, stuck
+    # the DOP853 reference with its own event location, from the same state
+    _, _, _, xr, mode_r = _dip_through_the_stop()
+    met_r = new_metrics()
+    _reference_segment(xr, mode_r, met_r, 0.0, 5e-3, P, W, 5e-3, sched, p.rigid, [], [], [])
+    assert met[METRIC.STOP_IMPULSE] == pytest.approx(met_r[METRIC.STOP_IMPULSE], rel=1e-6)
+    assert met[METRIC.SLIP_TIME] == pytest.approx(met_r[METRIC.SLIP_TIME], rel=1e-6)
+    assert np.array_equal(mode, mode_r)
+    assert np.max(np.abs(x[9:11] - xr[9:11])) < 1e-9
+    assert np.max(np.abs(x[19:21] - xr[19:21])) < 1e-7

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from deploy_env.envs.wing_deploy import WingDeployEnv
@@ -64,6 +64,21 @@ def _finite_info(info: dict) -> None:
     max_examples=40, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
 )
 @given(kwargs=env_kwargs, opts=options, seed=st.integers(0, 2**31 - 1), p_engage=st.floats(0, 1))
+# a random draw found q9 = -1.64e-7: a wing dipped through its stop inside one sub-step while the
+# clutch slipped against the stopped partner (tests/test_events.py, "recrossed"); the case below
+# is the same trigger (q9 = -4.0e-6 at step 81 before the fix)
+@example(
+    kwargs={"configuration": "UD", "stiffness": "rigid", "observation": "sensors", "deadline": 1.5},
+    opts={
+        "wind": (45.0, 0.0, 0.0),
+        "launch_speed": 0.0,
+        "air_density": 1.328,
+        "spring_preload": 0.0,
+        "turbulence": {"w20": 0.0156, "altitude": 5.0},
+    },
+    seed=122,
+    p_engage=0.5,
+)
 def test_episode_invariants(kwargs, opts, seed, p_engage):
     env = WingDeployEnv(**kwargs)
     obs, info = env.reset(seed=seed, options=opts)

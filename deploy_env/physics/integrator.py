@@ -5,7 +5,10 @@ the stiffest mode present (``default_substep``).  At the end of each sub-step th
 functions are evaluated; a sign change is located inside the step by the Illinois variant of
 regula falsi on the *integrator's own* partial step (so the located state is the one RK4
 produces, to 1e-12 s), the step is cut there, the event applied (constraints.py) and the
-integration continues.  Events (docs/MODEL.md section 3):
+integration continues.  A crossing that turns back inside the step shows no sign change at its
+ends: a hinge angle's turning point (the sign change of u_i) is located too, and the earliest
+of the functions that are >= 0 at the cut is taken (``_hidden_angle_crossing``,
+``_earliest_crossing``; docs/MODEL.md, "Crossings that turn back inside a step").  Events (docs/MODEL.md section 3):
 
 ====  ===========================================  ==========================================
 code  event function (crossing from < 0 to >= 0)   effect
@@ -232,8 +235,22 @@ def _all_events(x, t, P, W, mode, rigid, sched, g):
 
 
 @njit(cache=True)
-def _locate(k, x, t, h, ga, gb, P, W, mode, rigid, sched):
-    """Illinois regula falsi for the crossing of event k in (0, h]; returns the right end."""
+def _angle_event_rate(k, x):
+    """d/dt of the hinge-angle event function k at x: u_i for LOCK (q_i - gamma0), -u_i for
+    STOP (-q_i - STOP_TOL); 0 for the other events."""
+    if k < EV_STOP:
+        return x[STATE.U + SPEED.U9 + k - EV_LOCK]
+    if k < EV_LEAVE_STOP:
+        return -x[STATE.U + SPEED.U9 + k - EV_STOP]
+    return 0.0
+
+
+@njit(cache=True)
+def _locate(k, x, t, h, ga, gb, P, W, mode, rigid, sched, turn):
+    """Illinois regula falsi for the crossing of event k in (0, h]; returns the right end.
+
+    ``turn``: the function is minus the rate of hinge-angle event k (``_angle_event_rate``),
+    whose crossing is the turning point (maximum) of that event function."""
     a = 0.0
     b = h
     fa = ga
@@ -247,7 +264,10 @@ def _locate(k, x, t, h, ga, gb, P, W, mode, rigid, sched):
         if not (c > a and c < b):
             c = 0.5 * (a + b)
         rk4_step(x, t, c, P, W, mode, rigid, y)
-        fc = event_function(k, y, t + c, P, W, mode, rigid, sched)
+        if turn:
+            fc = -_angle_event_rate(k, y)
+        else:
+            fc = event_function(k, y, t + c, P, W, mode, rigid, sched)
         if fc >= 0.0:
             b = c
             fb = fc
@@ -261,6 +281,54 @@ def _locate(k, x, t, h, ga, gb, P, W, mode, rigid, sched):
                 fb *= 0.5
             side = -1
     return b
+
+
+@njit(cache=True)
+def _hidden_angle_crossing(k, x, xn, t, h, g0k, P, W, mode, rigid, sched):
+    """The crossing of hinge-angle event k (LOCK or STOP of a free hinge) that the sub-step's
+    ends do not show: q_i passes its stop (or gamma0) and turns back inside (0, h), so the event
+    function is < 0 at both ends.  Its rate turning from > 0 to < 0 brackets its maximum; if
+    the function is >= 0 there, the first crossing lies in (0, t_max].  Returns its located
+    time, or -1.0 if there is none."""
+    if k >= EV_LEAVE_STOP:
+        return -1.0
+    wing = k - EV_LOCK if k < EV_STOP else k - EV_STOP
+    if mode[wing] != FREE:
+        return -1.0
+    r0 = _angle_event_rate(k, x)
+    r1 = _angle_event_rate(k, xn)
+    if not (r0 > 0.0 and r1 < 0.0):
+        return -1.0
+    t_max = _locate(k, x, t, h, -r0, -r1, P, W, mode, rigid, sched, True)
+    y = np.empty(NX)
+    rk4_step(x, t, t_max, P, W, mode, rigid, y)
+    g_max = event_function(k, y, t + t_max, P, W, mode, rigid, sched)
+    if g_max < 0.0:
+        return -1.0
+    return _locate(k, x, t, t_max, g0k, g_max, P, W, mode, rigid, sched, False)
+
+
+@njit(cache=True)
+def _earliest_crossing(first, th, x, t, g0, g1, P, W, mode, rigid, sched):
+    """The step is cut at th for event ``first``; an event function that is < 0 at both ends of
+    the sub-step but >= 0 at th crossed unseen before th (and turned back): it comes first.
+    Located on (0, th] and repeated until no function has crossed before the cut."""
+    y = np.empty(NX)
+    g = np.empty(NE)
+    for _ in range(NE):
+        rk4_step(x, t, th, P, W, mode, rigid, y)
+        _all_events(y, t + th, P, W, mode, rigid, sched, g)
+        earlier = False
+        for k in range(NE):
+            if k != first and g0[k] < 0.0 and g1[k] < 0.0 and g[k] >= 0.0:
+                tk = _locate(k, x, t, th, g0[k], g[k], P, W, mode, rigid, sched, False)
+                if tk < th:
+                    first = k
+                    th = tk
+                    earlier = True
+        if not earlier:
+            break
+    return first, th
 
 
 @njit(cache=True)
@@ -506,10 +574,16 @@ def advance(x, mode, met, t, t_end, P, W, dt, sched):
         th = h
         for k in range(NE):
             if g0[k] < 0.0 and g1[k] >= 0.0:
-                tk = _locate(k, x, t, h, g0[k], g1[k], P, W, mode, rigid, sched)
-                if first < 0 or tk < th:
-                    first = k
-                    th = tk
+                tk = _locate(k, x, t, h, g0[k], g1[k], P, W, mode, rigid, sched, False)
+            elif g0[k] < 0.0:
+                tk = _hidden_angle_crossing(k, x, xn, t, h, g0[k], P, W, mode, rigid, sched)
+            else:
+                continue
+            if tk >= 0.0 and (first < 0 or tk < th):
+                first = k
+                th = tk
+        if first >= 0:
+            first, th = _earliest_crossing(first, th, x, t, g0, g1, P, W, mode, rigid, sched)
         if first < 0:
             x[:] = xn
             if slip_sign(mode) != 0.0:

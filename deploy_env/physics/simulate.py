@@ -22,10 +22,14 @@ from deploy_env import checks
 from deploy_env.physics.constraints import FREE, LOCK, MODE_ENGAGED, slip_sign
 from deploy_env.physics.geometry import hinge_axis, stowed_frame
 from deploy_env.physics.integrator import (
+    EV_LEAVE_STOP,
+    EV_LOCK,
     EV_STICK,
+    EV_STOP,
     METRIC,
     NE,
     NO_ANGLE,
+    _angle_event_rate,
     _apply_event,
     advance,
     default_substep,
@@ -325,6 +329,36 @@ def _rel_rate_integral(sol, t_hi: float) -> float:
     return total
 
 
+def _hidden_crossing(sol, k, turn_times, P, W, mode, rigid, sched):
+    """The first crossing of hinge-angle event k that turned back inside a solver step.
+
+    At a turning point (a maximum of the event function: ``turn_times``, the non-terminal
+    events of its rate) the function is >= 0 while it was < 0 at the solver step's start; the
+    crossing is found on the dense output between the two (brentq).  A turn that coincides with
+    the terminal event (a sticking clutch's rates meet where the wing's own rate is 0) may be
+    cut from ``turn_times``: the last step is searched for it too.  None if there is none."""
+    from scipy.optimize import brentq
+
+    def g(tt):
+        return event_function(k, sol.sol(tt), tt, P, W, mode, rigid, sched)
+
+    def turning(tt):
+        return -_angle_event_rate(k, sol.sol(tt))
+
+    times = list(turn_times)
+    if sol.status == 1 and len(sol.t) > 1:
+        a, b = sol.t[-2], sol.t[-1]
+        if turning(a) < 0.0 <= turning(b):
+            times.append(b if turning(b) == 0.0 else brentq(turning, a, b, xtol=1e-15))
+    for tm in times:
+        if g(tm) >= 0.0:
+            t_left = sol.t[max(np.searchsorted(sol.t, tm) - 1, 0)]
+            if g(t_left) >= 0.0:
+                raise RuntimeError(f"event {k}: no bracket for the crossing before t = {tm}")
+            return brentq(g, t_left, tm, xtol=1e-15)
+    return None
+
+
 def _reference_segment(x, mode, met, t, t_next, P, W, dt, sched, rigid, times, states, engaged):
     """solve_ivp (DOP853) from t to t_next with terminal events in the current mode."""
     from scipy.integrate import solve_ivp
@@ -350,6 +384,17 @@ def _reference_segment(x, mode, met, t, t_next, P, W, dt, sched, rigid, times, s
                 ev.terminal = True
                 ev.direction = 1.0
                 events.append((k, ev))
+        # a hinge angle may pass its stop (or gamma0) and turn back inside one solver step,
+        # unseen at the step ends: its event function's turning points (non-terminal events)
+        turns = []
+        for k in range(EV_LEAVE_STOP):
+            if g0[k] < 0.0 and mode_now[k - EV_LOCK if k < EV_STOP else k - EV_STOP] == FREE:
+
+                def turn(tt, y, k=k):
+                    return -_angle_event_rate(k, y)
+
+                turn.direction = 1.0
+                turns.append((k, turn))
         sol = solve_ivp(
             rhs,
             (t, t_next),
@@ -357,21 +402,24 @@ def _reference_segment(x, mode, met, t, t_next, P, W, dt, sched, rigid, times, s
             method="DOP853",
             rtol=1e-10,
             atol=1e-10,
-            events=[e for _, e in events] or None,
+            events=[e for _, e in events + turns] or None,
             dense_output=True,
         )
         hit = None
         if sol.status == 1:
-            for (k, _), te in zip(events, sol.t_events, strict=True):
+            for (k, _), te, ye in zip(events, sol.t_events, sol.y_events, strict=False):
                 if len(te) and (hit is None or te[0] < hit[1]):
-                    hit = (k, te[0])
+                    hit = (k, te[0], ye[0])
+        for (k, _), tms in zip(turns, sol.t_events[len(events) :] if turns else (), strict=True):
+            te = _hidden_crossing(sol, k, tms, P, W, mode_now, rigid, sched)
+            if te is not None and (hit is None or te < hit[1]):
+                hit = (k, te, sol.sol(te))
         if hit is None:
             x[:] = sol.y[:, -1]
             t = t_next
         else:
-            k, te = hit
-            idx = [i for i, (kk, _) in enumerate(events) if kk == k][0]
-            x[:] = sol.y_events[idx][0]
+            k, te, ye = hit
+            x[:] = ye
             t = float(te)
             # solve_ivp's root may sit on the g < 0 side; step just past it (as the RK4 path's
             # bracketing does) so that the event is not undone and found again
