@@ -8,7 +8,8 @@ produces, to 1e-12 s), the step is cut there, the event applied (constraints.py)
 integration continues.  A crossing that turns back inside the step shows no sign change at its
 ends: a hinge angle's turning point (the sign change of u_i) is located too, and the earliest
 of the functions that are >= 0 at the cut is taken (``_hidden_angle_crossing``,
-``_earliest_crossing``; docs/MODEL.md, "Crossings that turn back inside a step").  Events (docs/MODEL.md section 3):
+``_earliest_crossing``; docs/MODEL.md, "Crossings that turn back inside a step").
+Events (docs/MODEL.md section 3):
 
 ====  ===========================================  ==========================================
 code  event function (crossing from < 0 to >= 0)   effect
