@@ -398,13 +398,13 @@ BAD_INPUT_CASES = [
         "headroom --episodes 0",
         lambda: headroom("--episodes", "0"),
         SystemExit,
-        r"^python -m agents.benchmark.headroom: error: --episodes must be .*>= 1",
+        r"^python -m agents.benchmark.headroom: error: --episodes must be an integer in \[1, 1000\]",
     ),
     (
         "headroom --plan-every 0",
         lambda: headroom("--plan-every", "0"),
         SystemExit,
-        r"error: --plan-every must be .*>= 1",
+        r"error: --plan-every must be an integer in \[1, 1000\]",
     ),
     (
         "headroom --policies release: a missing file",
