@@ -242,6 +242,30 @@ BAD_INPUT_CASES += [
         r"observation.*sensors.*1",
     ),
     (
+        "sensor_noise negative",
+        lambda: _make(observation="avionics", sensor_noise=-0.5),
+        ValueError,
+        r"sensor_noise \(True, False or a factor.*\) must be a finite number in \[0, 10\], got -0.5",
+    ),
+    (
+        "sensor_noise NaN",
+        lambda: _make(observation="avionics", sensor_noise=float("nan")),
+        ValueError,
+        r"sensor_noise.*\[0, 10\], got nan",
+    ),
+    (
+        "sensor_noise a string",
+        lambda: _make(observation="avionics", sensor_noise="1"),
+        ValueError,
+        r"sensor_noise.*\[0, 10\], got '1'",
+    ),
+    (
+        "sensor_noise above the range",
+        lambda: _make(sensor_noise=11),
+        ValueError,
+        r"sensor_noise.*\[0, 10\], got 11",
+    ),
+    (
         "reward weight as a bool",
         lambda: _make(reward_weights={"time": True}),
         ValueError,
@@ -812,10 +836,10 @@ BAD_INPUT_CASES += [
         r"airspeed must be a finite number in \(0, inf\) m/s",
     ),
     (
-        "observation set of size 20",
-        lambda: observation.observation_set_of_size(20),
+        "observation set of size 21",
+        lambda: observation.observation_set_of_size(21),
         ValueError,
-        r"observation size must be one of \[13, 27\], got 20",
+        r"observation size must be one of \[13, 20, 27\], got 21",
     ),
     (
         "episode plot without keys",

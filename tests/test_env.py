@@ -39,6 +39,7 @@ CONFIGS = {
     "UD": {"configuration": "UD"},
     "elastic": {"stiffness": 500},
     "privileged": {"observation": "privileged"},
+    "avionics": {"observation": "avionics"},
     "randomize": {"randomize": True},
     "gust_turbulence": {"wind": {"gust": True, "turbulence": True}},
     "all": {
@@ -742,7 +743,7 @@ def test_no_nan_ever_reaches_obs_reward_or_info(
 
 
 # ---------------------------------------------------------------------------- determinism
-@pytest.mark.parametrize("config", ["default", "all"])
+@pytest.mark.parametrize("config", ["default", "all", "avionics"])
 def test_same_seed_same_episodes_bit_for_bit(config):
     kwargs = CONFIGS[config]
     d1 = episode_digest(WingDeployEnv(**kwargs), [11, None, None])
@@ -795,7 +796,7 @@ print(vector_digest(CONFIGS[{config!r}]))
 """
 
 
-@pytest.mark.parametrize("config", ["default", "all"])
+@pytest.mark.parametrize("config", ["default", "all", "avionics"])
 def test_same_seed_same_episode_in_another_process(config):
     here = [
         episode_digest(WingDeployEnv(**CONFIGS[config]), [21, None]),
@@ -883,8 +884,9 @@ def test_observation_table_gives_indices_names_and_sizes():
 
     assert ob.observation_set_of_size(13) == "sensors"
     assert ob.observation_set_of_size(np.int64(27)) == "privileged"
+    assert ob.observation_set_of_size(20) == "avionics"
     for bad in (12, 13.0, True, "13"):
-        with pytest.raises(ValueError, match=r"observation size must be one of \[13, 27\]"):
+        with pytest.raises(ValueError, match=r"observation size must be one of \[13, 20, 27\]"):
             ob.observation_set_of_size(bad)
     names = ob.observation_names("privileged")
     assert [getattr(ob.OBS, n.upper()) for n in names] == list(range(27))

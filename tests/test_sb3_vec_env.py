@@ -149,6 +149,12 @@ def test_identical_to_dummy_vec_env_in_the_richest_configuration():
     assert np.all(done >= 1), done
 
 
+def test_identical_to_dummy_vec_env_with_the_avionics_observation():
+    kw = {"observation": "avionics", "wind": {"gust": True, "turbulence": True}}
+    done, _ = run_against_reference(3, steps=300, seed=19, actions_seed=4, **kw)
+    assert np.all(done >= 1), done
+
+
 def test_identical_to_dummy_vec_env_with_time_limit_truncation():
     kw = {"deadline": 3.0, "wind": {"backwind": (12.0, 12.0), "sidewind": (10.0, 15.0)}}
     done, truncations = run_against_reference(3, steps=150, seed=3, max_episode_steps=40, **kw)

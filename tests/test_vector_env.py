@@ -224,6 +224,23 @@ def test_identical_to_single_envs_with_truncation(mode):
     assert np.all(ended >= 3), ended
 
 
+AVIONICS = {"observation": "avionics", "wind": {"gust": True, "turbulence": True}}
+
+
+@pytest.mark.parametrize("mode", MODES, ids=lambda m: m.name)
+def test_identical_to_single_envs_with_the_avionics_observation(mode):
+    """The avionics set's sensor noise (drawn per episode) is the same in the vector env."""
+    ended = run_against_reference(3, mode, steps=300, seed=17, actions_seed=3, **AVIONICS)
+    assert np.all(ended >= 1), ended
+
+
+def test_avionics_identical_on_the_parallel_path():
+    ended = run_against_reference(
+        8, AutoresetMode.NEXT_STEP, steps=120, seed=50, native_extra={"parallel": True}, **AVIONICS
+    )
+    assert ended.sum() >= 4, ended
+
+
 def test_identical_to_single_envs_on_the_parallel_path():
     """parallel=True steps the batch with the prange kernel: the same data."""
     envs = make_native(64, parallel=True)

@@ -22,7 +22,7 @@ from deploy_env.envs.config import (  # noqa: F401  (make_config, validate_optio
     public_scenario,
     validate_options,
 )
-from deploy_env.envs.observation import observe_one
+from deploy_env.envs.observation import NOISE_ROWS, noise_std, observe_one
 from deploy_env.envs.reward import FAILURES, NPREV, TASK, reward_and_end, task_constants
 from deploy_env.physics.constraints import FREE, LOCK, MODE_ENGAGED
 from deploy_env.physics.integrator import (
@@ -40,6 +40,7 @@ from deploy_env.physics.simulate import initial_state
 from deploy_env.physics.state import NU, NX, SPEED, STATE
 from deploy_env.wind.distribution import (
     STREAM_RANDOMIZE,
+    STREAM_SENSOR_NOISE,
     EpisodeStreams,
     build_wind,
     wind_width,
@@ -74,7 +75,18 @@ SCENARIO_KEYS = (
 
 # ------------------------------------------------------------------------------ compiled parts
 @njit(cache=True)
-def _step_one(e, X, MODE, MET, T, P, W, DT, SCHED, action, K, prev, steps, O, out):
+def _observe(e, X, MODE, T, P, W, K, steps, NOISE, O):
+    """Observation of deployment e into O[e]; the avionics set adds NOISE[e, step]."""
+    k = min(steps[e], NOISE.shape[1] - 1)
+    avionics = K[TASK.AVIONICS] > 0.5
+    privileged = K[TASK.PRIVILEGED] > 0.5
+    observe_one(
+        X[e], MODE[e], T[e], P[e], W[e], K[TASK.DEADLINE], privileged, avionics, NOISE[e, k], O[e]
+    )
+
+
+@njit(cache=True)
+def _step_one(e, X, MODE, MET, T, P, W, DT, SCHED, action, K, prev, steps, NOISE, O, out):
     """One control interval of deployment e: transmission target, integration, observation,
     reward and end (:func:`~deploy_env.envs.reward.reward_and_end`).  ``out[e]`` = (reward,
     terminated, success, failure code)."""
@@ -99,7 +111,7 @@ def _step_one(e, X, MODE, MET, T, P, W, DT, SCHED, action, K, prev, steps, O, ou
         mode[:] = mode0
         met[:] = met0
     o = O[e]
-    observe_one(x, mode, T[e], P[e], W[e], K[TASK.DEADLINE], K[TASK.PRIVILEGED] > 0.5, o)
+    _observe(e, X, MODE, T, P, W, K, steps, NOISE, O)
     r, success, failure = reward_and_end(x, mode, met, T[e], K, prev[e], o, diverged)
     out[e, 0] = r
     out[e, 1] = 1.0 if (success or failure >= 0) else 0.0
@@ -108,12 +120,14 @@ def _step_one(e, X, MODE, MET, T, P, W, DT, SCHED, action, K, prev, steps, O, ou
 
 
 @njit(cache=True)
-def _step_or_idle(e, X, MODE, MET, T, P, W, DT, SCHED, actions, active, K, prev, steps, O, out):
+def _step_or_idle(
+    e, X, MODE, MET, T, P, W, DT, SCHED, actions, active, K, prev, steps, NOISE, O, out
+):
     if active[e]:
-        _step_one(e, X, MODE, MET, T, P, W, DT, SCHED, actions[e], K, prev, steps, O, out)
+        _step_one(e, X, MODE, MET, T, P, W, DT, SCHED, actions[e], K, prev, steps, NOISE, O, out)
         return
     # reset (or idle) since the last step: hand back its current observation
-    observe_one(X[e], MODE[e], T[e], P[e], W[e], K[TASK.DEADLINE], K[TASK.PRIVILEGED] > 0.5, O[e])
+    _observe(e, X, MODE, T, P, W, K, steps, NOISE, O)
     out[e, 0] = 0.0
     out[e, 1] = 0.0
     out[e, 2] = 0.0
@@ -121,21 +135,27 @@ def _step_or_idle(e, X, MODE, MET, T, P, W, DT, SCHED, actions, active, K, prev,
 
 
 @njit(cache=True)
-def _step_serial(X, MODE, MET, T, P, W, DT, SCHED, actions, active, K, prev, steps, O, out):
+def _step_serial(X, MODE, MET, T, P, W, DT, SCHED, actions, active, K, prev, steps, NOISE, O, out):
     for e in range(X.shape[0]):
-        _step_or_idle(e, X, MODE, MET, T, P, W, DT, SCHED, actions, active, K, prev, steps, O, out)
+        _step_or_idle(
+            e, X, MODE, MET, T, P, W, DT, SCHED, actions, active, K, prev, steps, NOISE, O, out
+        )
 
 
 @njit(cache=True, parallel=True)
-def _step_parallel(X, MODE, MET, T, P, W, DT, SCHED, actions, active, K, prev, steps, O, out):
+def _step_parallel(
+    X, MODE, MET, T, P, W, DT, SCHED, actions, active, K, prev, steps, NOISE, O, out
+):
     for e in prange(X.shape[0]):
-        _step_or_idle(e, X, MODE, MET, T, P, W, DT, SCHED, actions, active, K, prev, steps, O, out)
+        _step_or_idle(
+            e, X, MODE, MET, T, P, W, DT, SCHED, actions, active, K, prev, steps, NOISE, O, out
+        )
 
 
 @njit(cache=True)
-def _observe_all(X, MODE, T, P, W, deadline, privileged, O):
+def _observe_all(X, MODE, T, P, W, K, steps, NOISE, O):
     for e in range(X.shape[0]):
-        observe_one(X[e], MODE[e], T[e], P[e], W[e], deadline, privileged, O[e])
+        _observe(e, X, MODE, T, P, W, K, steps, NOISE, O)
 
 
 # ------------------------------------------------------------------------------ the batch
@@ -177,7 +197,12 @@ class DeploymentBatch:
         self.K = task_constants(config)
         self.scenarios: list[dict | None] = [None] * n
         self._obs = np.zeros((n, config.obs_dim), dtype=np.float64)
-        self.privileged = config.observation == "privileged"
+        # the avionics set's noise of every step of each episode (observation units), drawn at
+        # reset from the episode's own stream STREAM_SENSOR_NOISE (a 1-step dummy otherwise)
+        self.noisy = config.observation == "avionics" and config.sensor_noise > 0.0
+        rows = config.max_steps + 1 if self.noisy else 1
+        self.NOISE = np.zeros((n, rows, len(NOISE_ROWS)))
+        self._noise_std = noise_std(config.control_dt, config.params.gamma0, config.sensor_noise)
 
     # ---- reset
     def reset_one(self, i: int, rng: np.random.Generator, options: dict) -> None:
@@ -217,6 +242,10 @@ class DeploymentBatch:
         else:
             self.P[i] = self.base_P
             self.DT[i] = default_substep(cfg.params)
+        if self.noisy:
+            noise = self.NOISE[i]
+            streams.generator(STREAM_SENSOR_NOISE).standard_normal(out=noise)
+            noise *= self._noise_std
         v0 = quantities["launch_speed"]
         self.W[i] = build_wind(
             scen, streams, cfg.deadline + 2 * cfg.control_dt, cfg.turbulence_dt, max(v0, 1.0)
@@ -274,6 +303,7 @@ class DeploymentBatch:
             self.K,
             self.prev,
             self.steps,
+            self.NOISE,
             self._obs,
             self._out,
         )
@@ -288,14 +318,7 @@ class DeploymentBatch:
 
     def observe(self) -> np.ndarray:
         _observe_all(
-            self.X,
-            self.MODE,
-            self.T,
-            self.P,
-            self.W,
-            self.config.deadline,
-            self.privileged,
-            self._obs,
+            self.X, self.MODE, self.T, self.P, self.W, self.K, self.steps, self.NOISE, self._obs
         )
         return self._obs.astype(np.float32)
 

@@ -71,8 +71,10 @@ ARGUMENTS = (
     "launch_speed",
     "randomize",
     "params",
+    "sensor_noise",
 )
-OBSERVATIONS = ("sensors", "privileged")
+OBSERVATIONS = ("sensors", "privileged", "avionics")
+SENSOR_NOISE_MAX = 10.0  # times the documented noise levels of the "avionics" set
 REWARD_WEIGHT_MAX = 1e6
 SAFETY_MARGIN_STEPS = 10  # the truncation safety net lies this many steps beyond the deadline
 
@@ -119,6 +121,7 @@ class TaskConfig:
     roll_limit_deg: float = 90.0
     launch_speed: float = 30.0
     turbulence_dt: float = 0.01
+    sensor_noise: float = 1.0  # scale of the "avionics" set's noise (observation.NOISE_ROWS)
 
     @property
     def obs_names(self) -> tuple[str, ...]:
@@ -262,12 +265,15 @@ def make_config(
     launch_speed=30.0,
     randomize=None,
     params=None,
+    sensor_noise=True,
 ) -> TaskConfig:
     """Validate the environment arguments (errors name the argument and its allowed range).
 
     ``configuration`` ("LD" default) and ``stiffness`` ("rigid" default) set the aircraft;
     ``params`` gives the whole aircraft instead.  With ``params``, leave them out (or give the
     values ``params`` has): a conflict is refused, never resolved in silence.
+    ``sensor_noise``: True (the documented levels), False (none) or a factor in [0, 10] on
+    them; it acts on ``observation="avionics"`` only.
     """
     params = _params(params, configuration, stiffness)
     number = {
@@ -296,7 +302,16 @@ def make_config(
         control_dt=number["control_dt"],
         roll_limit_deg=number["roll_limit_deg"],
         launch_speed=number["launch_speed"],
+        sensor_noise=_sensor_noise(sensor_noise),
     )
+
+
+def _sensor_noise(value) -> float:
+    """True (1), False (0) or a factor in [0, SENSOR_NOISE_MAX] on the documented levels."""
+    if isinstance(value, bool | np.bool_):
+        return 1.0 if value else 0.0
+    name = "sensor_noise (True, False or a factor on the documented levels)"
+    return checks.number(name, value, 0.0, SENSOR_NOISE_MAX)
 
 
 def _turbulence_option(value):

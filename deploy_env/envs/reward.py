@@ -51,6 +51,7 @@ TASK_ROWS = (
     ("DEADLINE", 1, "s", "deadline"),
     ("ROLL_LIMIT", 1, "deg", "roll limit"),
     ("PRIVILEGED", 1, "flag", "1: privileged observation"),
+    ("AVIONICS", 1, "flag", "1: avionics observation"),
 )
 TASK, NK = packed_layout("TASK", TASK_ROWS)
 # what the reward remembers of the previous step, per deployment
@@ -76,6 +77,7 @@ def task_constants(config) -> np.ndarray:
     K[TASK.DEADLINE] = config.deadline
     K[TASK.ROLL_LIMIT] = config.roll_limit_deg
     K[TASK.PRIVILEGED] = 1.0 if config.observation == "privileged" else 0.0
+    K[TASK.AVIONICS] = 1.0 if config.observation == "avionics" else 0.0
     return K
 
 

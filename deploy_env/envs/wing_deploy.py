@@ -71,41 +71,84 @@ class WingDeployEnv(gym.Env):
 
     ## Observation space
     ``Box(-10, 10, (13,), float32)`` for ``observation="sensors"`` (what on-board sensors
-    give: rows 0-12 below), ``Box(-10, 10, (27,), float32)`` for ``"privileged"`` (all rows:
-    also the air velocity at the aircraft, the airspeed vector, the attitude quaternion and
-    the wing elasticity).  Each entry is ``quantity / scale`` (the table is generated from
+    give: rows 0-12 below), ``Box(-10, 10, (27,), float32)`` for ``"privileged"`` (rows 0-26
+    of sets sensors and privileged: also the air velocity at the aircraft, the airspeed
+    vector, the attitude quaternion and the wing elasticity), ``Box(-10, 10, (20,), float32)``
+    for ``"avionics"`` (what a real aircraft carries: rows 0-12 and the rows of set avionics,
+    13-19).  Each entry is ``quantity / scale`` (the table is generated from
     :mod:`deploy_env.envs.observation`, and ``tests/test_env.py`` checks that this copy of it
-    is the same):
+    is the same).
 
-    | idx | name | value | unit | set | meaning |
-    |---:|---|---|---|---|---|
-    | 0 | `hinge_angle_B` | q9 / gamma0 | rad | sensors | hinge angle of wing B over the lock angle |
-    | 1 | `hinge_angle_C` | q10 / gamma0 | rad | sensors | hinge angle of wing C over the lock angle |
-    | 2 | `hinge_rate_B` | u9 / 20 | rad/s | sensors | hinge rate of wing B |
-    | 3 | `hinge_rate_C` | u10 / 20 | rad/s | sensors | hinge rate of wing C |
-    | 4 | `roll_rate` | u4 / 20 | rad/s | sensors | body rate p about a1 |
-    | 5 | `pitch_rate` | u5 / 20 | rad/s | sensors | body rate q about a2 |
-    | 6 | `yaw_rate` | u6 / 20 | rad/s | sensors | body rate r about a3 |
-    | 7 | `roll` | phi / pi | rad | sensors | 3-2-1 roll of the fuselage |
-    | 8 | `pitch` | theta / (pi/2) | rad | sensors | 3-2-1 pitch of the fuselage |
-    | 9 | `transmission_engaged` | 0 or 1 | - | sensors | the transmission couples the wings |
-    | 10 | `locked_B` | 0 or 1 | - | sensors | wing B has locked |
-    | 11 | `locked_C` | 0 or 1 | - | sensors | wing C has locked |
-    | 12 | `time` | t / deadline | s | sensors | time since launch over the deadline |
-    | 13 | `wind_north` | w . n1 / 20 | m/s | privileged | air velocity at the aircraft in N, north |
-    | 14 | `wind_east` | w . n2 / 20 | m/s | privileged | air velocity at the aircraft in N, east |
-    | 15 | `wind_down` | w . n3 / 20 | m/s | privileged | air velocity at the aircraft in N, down |
-    | 16 | `airspeed_a1` | (v - w) . a1 / 40 | m/s | privileged | airspeed vector in A, along a1 |
-    | 17 | `airspeed_a2` | (v - w) . a2 / 40 | m/s | privileged | airspeed vector in A, along a2 |
-    | 18 | `airspeed_a3` | (v - w) . a3 / 40 | m/s | privileged | airspeed vector in A, along a3 |
-    | 19 | `quat_w` | q_w | - | privileged | attitude quaternion of A in N, scalar part |
-    | 20 | `quat_x` | q_x | - | privileged | attitude quaternion, x |
-    | 21 | `quat_y` | q_y | - | privileged | attitude quaternion, y |
-    | 22 | `quat_z` | q_z | - | privileged | attitude quaternion, z |
-    | 23 | `elastic_B` | q7 / 0.5 | rad | privileged | flapwise elastic angle of wing B |
-    | 24 | `elastic_C` | q8 / 0.5 | rad | privileged | flapwise elastic angle of wing C |
-    | 25 | `elastic_rate_B` | u7 / 50 | rad/s | privileged | flapwise elastic rate of wing B |
-    | 26 | `elastic_rate_C` | u8 / 50 | rad/s | privileged | flapwise elastic rate of wing C |
+    "avionics": A is the body frame, a1 forward along the fuselage (the note's longitudinal
+    axis), a2 to starboard (wing B), a3 down.  Air data from a probe on the nose (a1 =
+    fuselage_length / 2): V = v + omega x r_probe - w (the air velocity w taken at the
+    probe), airspeed abs(V), alpha = atan2(V3, V1), beta = asin(V2 / abs(V)).  The torque
+    sensor reads the torque the transmission applies to hinge B (C gets -T): sticking with a
+    wing free, the Lagrange multiplier of u10 = u9 (the wings' asymmetric load while coupled;
+    with one wing locked or on its stop, the torque that holds the other); slipping, the
+    clutch's kinetic torque -T_k sgn(u9 - u10) (1.6 N m by default); 0 when released and when
+    both wings are held (the transmission is then redundant with the locks).  The
+    accelerometer at A* reads the specific force a - g in A (u' from the integrator's
+    dynamics in the current mode at the end of the interval; in free fall it reads 0, at
+    rest on a ground it would read -g along a3, i.e. g upward).  ``sensor_noise`` (True,
+    False or a factor in [0, 10]) scales additive white Gaussian noise on the rows with a
+    sigma below; each episode's noise comes from its own random stream
+    (``STREAM_SENSOR_NOISE``), so seeded runs are reproducible and the dynamics untouched.
+    Values are never clipped: beyond +-10 the episode ends as ``state_out_of_range``.
+
+    | idx | name | value | unit | set | noise sigma (avionics) | meaning |
+    |---:|---|---|---|---|---|---|
+    | 0 | `hinge_angle_B` | q9 / gamma0 | rad | sensors | 0.00105 rad | hinge angle of wing B over the lock angle |
+    | 1 | `hinge_angle_C` | q10 / gamma0 | rad | sensors | 0.00105 rad | hinge angle of wing C over the lock angle |
+    | 2 | `hinge_rate_B` | u9 / 20 | rad/s | sensors | 0.296 rad/s | hinge rate of wing B |
+    | 3 | `hinge_rate_C` | u10 / 20 | rad/s | sensors | 0.296 rad/s | hinge rate of wing C |
+    | 4 | `roll_rate` | u4 / 20 | rad/s | sensors | 0.00244 rad/s | body rate p about a1 |
+    | 5 | `pitch_rate` | u5 / 20 | rad/s | sensors | 0.00244 rad/s | body rate q about a2 |
+    | 6 | `yaw_rate` | u6 / 20 | rad/s | sensors | 0.00244 rad/s | body rate r about a3 |
+    | 7 | `roll` | phi / pi | rad | sensors | - | 3-2-1 roll of the fuselage |
+    | 8 | `pitch` | theta / (pi/2) | rad | sensors | - | 3-2-1 pitch of the fuselage |
+    | 9 | `transmission_engaged` | 0 or 1 | - | sensors | - | the transmission couples the wings |
+    | 10 | `locked_B` | 0 or 1 | - | sensors | - | wing B has locked |
+    | 11 | `locked_C` | 0 or 1 | - | sensors | - | wing C has locked |
+    | 12 | `time` | t / deadline | s | sensors | - | time since launch over the deadline |
+    | 13 | `wind_north` | w . n1 / 20 | m/s | privileged | - | air velocity at the aircraft in N, north |
+    | 14 | `wind_east` | w . n2 / 20 | m/s | privileged | - | air velocity at the aircraft in N, east |
+    | 15 | `wind_down` | w . n3 / 20 | m/s | privileged | - | air velocity at the aircraft in N, down |
+    | 16 | `airspeed_a1` | (v - w) . a1 / 40 | m/s | privileged | - | airspeed vector in A, along a1 |
+    | 17 | `airspeed_a2` | (v - w) . a2 / 40 | m/s | privileged | - | airspeed vector in A, along a2 |
+    | 18 | `airspeed_a3` | (v - w) . a3 / 40 | m/s | privileged | - | airspeed vector in A, along a3 |
+    | 19 | `quat_w` | q_w | - | privileged | - | attitude quaternion of A in N, scalar part |
+    | 20 | `quat_x` | q_x | - | privileged | - | attitude quaternion, x |
+    | 21 | `quat_y` | q_y | - | privileged | - | attitude quaternion, y |
+    | 22 | `quat_z` | q_z | - | privileged | - | attitude quaternion, z |
+    | 23 | `elastic_B` | q7 / 0.5 | rad | privileged | - | flapwise elastic angle of wing B |
+    | 24 | `elastic_C` | q8 / 0.5 | rad | privileged | - | flapwise elastic angle of wing C |
+    | 25 | `elastic_rate_B` | u7 / 50 | rad/s | privileged | - | flapwise elastic rate of wing B |
+    | 26 | `elastic_rate_C` | u8 / 50 | rad/s | privileged | - | flapwise elastic rate of wing C |
+    | 13 | `airspeed` | abs(V) / 40 | m/s | avionics | 1 m/s | true airspeed at the nose probe at a1 = fuselage_length / 2 from A* |
+    | 14 | `alpha` | atan2(V . a3, V . a1) / pi | rad | avionics | 0.00873 rad | angle of attack of the fuselage |
+    | 15 | `beta` | asin(V . a2 / abs(V)) / (pi/2) | rad | avionics | 0.00873 rad | sideslip angle of the fuselage |
+    | 16 | `transmission_torque` | T / 5 | N m | avionics | 0.05 N m | torque of the transmission on hinge B (C: -T) |
+    | 17 | `accel_a1` | (a - g) . a1 / 19.6133 | m/s^2 | avionics | 0.0118 m/s^2 | specific force at A*, along a1 |
+    | 18 | `accel_a2` | (a - g) . a2 / 19.6133 | m/s^2 | avionics | 0.0118 m/s^2 | specific force at A*, along a2 |
+    | 19 | `accel_a3` | (a - g) . a3 / 19.6133 | m/s^2 | avionics | 0.0118 m/s^2 | specific force at A*, along a3 |
+
+    | noisy row | sigma at control_dt = 5 ms | with control_dt | source |
+    |---|---|---|---|
+    | `hinge_angle_B` | 0.00105 rad | fixed | ams AS5048A datasheet: sensor output noise 0.06 deg rms (14 bit) |
+    | `hinge_angle_C` | 0.00105 rad | fixed | ams AS5048A datasheet: sensor output noise 0.06 deg rms (14 bit) |
+    | `hinge_rate_B` | 0.296 rad/s | 1 / control_dt | two AS5048A readings one control interval apart: sqrt(2) 0.06 deg / control_dt |
+    | `hinge_rate_C` | 0.296 rad/s | 1 / control_dt | two AS5048A readings one control interval apart: sqrt(2) 0.06 deg / control_dt |
+    | `roll_rate` | 0.00244 rad/s | sqrt(1 / control_dt) | Bosch BMG160 (BMI055 class): 0.014 deg/s/sqrt(Hz) x sqrt(1 / (2 control_dt)) |
+    | `pitch_rate` | 0.00244 rad/s | sqrt(1 / control_dt) | Bosch BMG160 (BMI055 class): 0.014 deg/s/sqrt(Hz) x sqrt(1 / (2 control_dt)) |
+    | `yaw_rate` | 0.00244 rad/s | sqrt(1 / control_dt) | Bosch BMG160 (BMI055 class): 0.014 deg/s/sqrt(Hz) x sqrt(1 / (2 control_dt)) |
+    | `airspeed` | 1 m/s | fixed | 9 g multihole probe, wind-tunnel MAE 0.44 m/s, 0.16 deg (Stuber et al. 2025, arXiv:2505.03331), about doubled for flight outside its 3-27 m/s, +-35 deg calibration |
+    | `alpha` | 0.00873 rad | fixed | 9 g multihole probe, wind-tunnel MAE 0.44 m/s, 0.16 deg (Stuber et al. 2025, arXiv:2505.03331), about doubled for flight outside its 3-27 m/s, +-35 deg calibration |
+    | `beta` | 0.00873 rad | fixed | 9 g multihole probe, wind-tunnel MAE 0.44 m/s, 0.16 deg (Stuber et al. 2025, arXiv:2505.03331), about doubled for flight outside its 3-27 m/s, +-35 deg calibration |
+    | `transmission_torque` | 0.05 N m | fixed | 1 % of a +-5 N m strain-gauge torque cell's range (an assumed total error) |
+    | `accel_a1` | 0.0118 m/s^2 | sqrt(1 / control_dt) | Bosch BMA280 (BMI055 class): 120 ug/sqrt(Hz) x sqrt(1 / (2 control_dt)) |
+    | `accel_a2` | 0.0118 m/s^2 | sqrt(1 / control_dt) | Bosch BMA280 (BMI055 class): 120 ug/sqrt(Hz) x sqrt(1 / (2 control_dt)) |
+    | `accel_a3` | 0.0118 m/s^2 | sqrt(1 / control_dt) | Bosch BMA280 (BMI055 class): 120 ug/sqrt(Hz) x sqrt(1 / (2 control_dt)) |
 
     If the state ever leaves the bounds (a tumbling aircraft) the episode ends with
     ``failure="state_out_of_range"``: observations are never clipped in silence.
@@ -146,7 +189,8 @@ class WingDeployEnv(gym.Env):
     ## Arguments
     ``configuration`` ("LD" | "UD"), ``stiffness`` ("rigid" or N m/rad in [100, 1e5]),
     ``wind`` (:class:`~deploy_env.wind.distribution.WindDistribution` or dict of its fields),
-    ``observation`` ("sensors" | "privileged"), ``reward_weights``, ``deadline`` (s),
+    ``observation`` ("sensors" | "privileged" | "avionics"), ``sensor_noise`` (True, False or
+    a factor in [0, 10]; "avionics" only), ``reward_weights``, ``deadline`` (s),
     ``control_dt`` (s), ``roll_limit_deg``, ``launch_speed`` (m/s), ``randomize`` (True, a list
     of names, or a dict name -> (lo, hi)), ``params`` (an
     :class:`~deploy_env.physics.params.AircraftParams`), ``render_mode`` ("rgb_array").

@@ -210,11 +210,46 @@ def transmission_torque(x, t, P, W, mode, rigid):
     mass_matrix_and_forces_into(x, t, P, W, M, f)
     nh = hinge_columns(mode, h)
     constrained_solve(M, f, 6 if rigid else 8, h, nh, udot, A, y)
+    return _hinge_reaction(M, f, udot, free_b)
+
+
+@njit(cache=True)
+def _hinge_reaction(M, f, udot, free_b):
+    """The sticking transmission's torque on hinge 9 from the residual r = M u' - f of hinge 9
+    (B free) or, B held, of hinge 10 (its negative)."""
     row = SPEED.U9 if free_b else SPEED.U9 + 1
     r = -f[row]
     for j in range(NU):
         r += M[row, j] * udot[j]
     return r if free_b else -r
+
+
+@njit(cache=True)
+def accelerations_and_torque(x, t, P, W, mode, rigid, udot):
+    """u' in ``mode`` into ``udot`` (as :func:`accelerations`) and the torque the transmission
+    applies to hinge 9 (hinge 10 gets its negative), from one assembly of M and f.
+
+    Sticking with a hinge free: the multiplier of u10 - u9 = 0 (as :func:`transmission_torque`);
+    slipping: the kinetic torque -T_k sgn(u9 - u10); released, or sticking with neither hinge
+    free (both held: the transmission is redundant with the locks and stops and is taken to
+    carry nothing): 0."""
+    buf = np.empty(2 * NU * NU + 2 * NU + 4)
+    M = buf[0 : NU * NU].reshape((NU, NU))
+    A = buf[NU * NU : 2 * NU * NU].reshape((NU, NU))
+    f = buf[2 * NU * NU : 2 * NU * NU + NU]
+    y = buf[2 * NU * NU + NU : 2 * NU * NU + 2 * NU]
+    h = buf[2 * NU * NU + 2 * NU :].reshape((2, 2))
+    mass_matrix_and_forces_into(x, t, P, W, M, f)
+    add_clutch_friction(mode, P, f)
+    nh = hinge_columns(mode, h)
+    constrained_solve(M, f, 6 if rigid else 8, h, nh, udot, A, y)
+    s = slip_sign(mode)
+    if s != 0.0:
+        return -P[PARAM.TRANS_KINETIC] * s
+    free_b = mode[0] == FREE
+    if mode[MODE_ENGAGED] != TRANS_STICK or not (free_b or mode[1] == FREE):
+        return 0.0
+    return _hinge_reaction(M, f, udot, free_b)
 
 
 @njit(cache=True)

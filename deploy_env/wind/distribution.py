@@ -63,7 +63,12 @@ __all__ = [
 # child streams that are not wind components (numbers are never reused or moved)
 STREAM_TURBULENCE_NOISE = 3  # the Dryden samples of the episode
 STREAM_RANDOMIZE = 4  # the env's per-episode randomize draws (deploy_env.envs.batch)
-_RESERVED_STREAMS = {STREAM_TURBULENCE_NOISE: "turbulence noise", STREAM_RANDOMIZE: "randomize"}
+STREAM_SENSOR_NOISE = 5  # the "avionics" observation's sensor noise (deploy_env.envs.batch)
+_RESERVED_STREAMS = {
+    STREAM_TURBULENCE_NOISE: "turbulence noise",
+    STREAM_RANDOMIZE: "randomize",
+    STREAM_SENSOR_NOISE: "sensor noise",
+}
 
 
 class EpisodeStreams:
