@@ -10,13 +10,17 @@ Measures, in one run (each after a warm-up that triggers the numba compilation):
 * the SB3 VecEnv (``WingDeploySB3VecEnv``) at N = 16 and 256;
 * CartPole-v1 (raw and made) steps/s, and the ratios;
 * a profile of the single-env step: time inside compiled (numba) code vs Python overhead, and
-  the top functions by own time (cProfile).
+  the top functions by own time (cProfile);
+* with ``--observations A B ...``: only the observation sets side by side (single env, random
+  policy, and the vector env at the first of ``--sizes``), alternating A, B, ... over
+  ``--rounds`` rounds so that a busy machine slows them alike; the median ratios to A.
 
 Episodes reset when they end (the time of resets is included).  Prints a table and writes JSON
 (default ``results/bench_env.json``).  Targets on 2 cores: single env >= 15,000 steps/s,
 vector env at N = 256 >= 50,000 env-steps/s.
 
     python scripts/bench_env.py [--seconds 3] [--out results/bench_env.json] [--quick]
+    python scripts/bench_env.py --observations sensors avionics [--sizes 256] [--rounds 5]
 """
 
 from __future__ import annotations
@@ -38,6 +42,7 @@ import numpy as np
 import deploy_env
 import deploy_env.envs.batch as task
 from deploy_env import cli
+from deploy_env.envs.observation import OBSERVATION_SETS
 from deploy_env.envs.vector import WingDeployVectorEnv
 from deploy_env.envs.wing_deploy import WingDeployEnv
 from deploy_env.files import atomic_write
@@ -235,6 +240,34 @@ def profile_single(seconds: float) -> dict:
     }
 
 
+def bench_observations(names, n: int, rounds: int, seconds: float, warmup: float) -> dict:
+    """Each observation set's single-env (random policy) and N = n vector-env rates, the sets
+    alternating within each round; medians (per wall-clock s and per CPU s of this process,
+    which a busy machine disturbs less) and their ratios to the first set."""
+    cases = ("single", "vector", "single_cpu", "vector_cpu")
+    runs = {name: {k: [] for k in cases} for name in names}
+    for _ in range(rounds):
+        for name in names:
+            env = WingDeployEnv(observation=name)
+            r = timed(single_env_stepper(env, "random"), seconds, warmup)
+            runs[name]["single"].append(r["steps_per_s"])
+            runs[name]["single_cpu"].append(r["steps_per_cpu_s"])
+            envs = WingDeployVectorEnv(num_envs=n, observation=name)
+            envs.reset(seed=0)
+            r = timed(batch_stepper(envs, n), seconds, warmup, per_call=n)
+            runs[name]["vector"].append(r["steps_per_s"])
+            runs[name]["vector_cpu"].append(r["steps_per_cpu_s"])
+    out = {"vector_num_envs": n, "rounds": rounds, "sets": {}}
+    for name in names:
+        med = {k: float(np.median(v)) for k, v in runs[name].items()}
+        out["sets"][name] = {"runs": runs[name], "median": med}
+    ref = out["sets"][names[0]]["median"]
+    for name in names:
+        med = out["sets"][name]["median"]
+        out["sets"][name]["ratio_to_" + names[0]] = {k: med[k] / ref[k] for k in med}
+    return out
+
+
 def machine() -> dict:
     info = {
         "python": sys.version.split()[0],
@@ -270,9 +303,36 @@ def main(argv=None) -> dict:
     parser.add_argument("--sb3-sizes", type=size, nargs="+", default=[16, 256])
     parser.add_argument("--quick", action="store_true", help="0.5 s per case (a smoke run)")
     parser.add_argument("--no-profile", action="store_true")
+    parser.add_argument(
+        "--observations",
+        nargs="+",
+        choices=list(OBSERVATION_SETS),
+        help="only compare these observation sets side by side (ratios to the first)",
+    )
+    parser.add_argument("--rounds", type=cli.int_in(1, 100), default=3)
     args = parser.parse_args(argv)
     if args.quick:
         args.seconds, args.warmup = 0.5, 0.2
+    if args.observations:
+        for name in args.observations:  # compile each set's kernels first, untimed
+            WingDeployEnv(observation=name).reset(seed=0)
+        cmp = bench_observations(
+            args.observations, args.sizes[0], args.rounds, args.seconds, args.warmup
+        )
+        results = {"machine": machine(), "seconds_per_case": args.seconds, "observations": cmp}
+        n = cmp["vector_num_envs"]
+        head = f"{'observation':12s} {'per':5s} {'single env steps/s':>19s}"
+        print(head + f" {f'N={n} env-steps/s':>19s}")
+        for name, r in cmp["sets"].items():
+            m, q = r["median"], r["ratio_to_" + args.observations[0]]
+            for per, sfx in (("wall", ""), ("CPU", "_cpu")):
+                print(
+                    f"{name:12s} {per:5s} {m['single' + sfx]:19,.0f} {m['vector' + sfx]:19,.0f}"
+                    f"   ratio {q['single' + sfx]:.3f} / {q['vector' + sfx]:.3f}"
+                )
+        atomic_write(args.out, json.dumps(results, indent=2, default=float) + "\n")
+        print(f"wrote {args.out}")
+        return results
 
     results = {"machine": machine(), "seconds_per_case": args.seconds}
     # compile everything first (numba caches, parallel kernel), untimed

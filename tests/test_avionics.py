@@ -421,3 +421,30 @@ def test_an_avionics_value_beyond_the_bound_ends_the_episode_unclipped_in_silenc
     s._batch.X[0, STATE.U] = 440.0
     _, _, term, _, info = s.step(0)
     assert not term  # the sensors set does not see it
+
+
+def test_after_a_lock_while_engaged_the_sensor_reads_the_slip_then_the_holding_torque():
+    """Released for 30 steps in a 13 m/s sidewind, then engaged: B locks while engaged, the
+    clutch (which passes no impulse) slips at the kinetic torque, then sticks and holds C at
+    rest; the reading is then the torque of C's hinge equation (KKT, numpy)."""
+    e = WingDeployEnv(observation="avionics", sensor_noise=False)
+    e.reset(seed=0, options={"wind": [0.0, 13.0, 0.0]})
+    phases = []
+    for k in range(150):
+        obs, _, term, trunc, _ = e.step(int(k >= 30))
+        x, t, P, W, mode = state_of(e._batch)
+        reading = float(obs[ob.AVI.TRANSMISSION_TORQUE]) * 5.0
+        if mode[0] == LOCK and mode[1] == FREE and mode[2] == TRANS_SLIP_NEG:
+            assert reading == pytest.approx(1.6, rel=1e-6)  # u9 - u10 < 0: +T_k on B
+            phases.append("slip")
+        elif mode[0] == LOCK and mode[1] == FREE and mode[2] == TRANS_STICK:
+            M, f = mass_matrix_and_forces(x, t, P, W)
+            udot, lam = kkt(M, f, constraint_rows(mode, True))
+            holding = -(M[I9 + 1] @ udot - f[I9 + 1])  # C's hinge equation, on B's sign
+            assert holding == pytest.approx(-lam[-1], rel=1e-9, abs=1e-12)
+            assert reading == pytest.approx(holding, rel=1e-5, abs=1e-6)
+            phases.append("hold")
+        if term or trunc:
+            break
+    assert "slip" in phases and "hold" in phases
+    assert phases.index("slip") < phases.index("hold")
