@@ -24,8 +24,9 @@ SCENARIOS = [
 ]
 
 
-def test_copy_slot_gives_the_same_data_bit_for_bit():
-    cfg = make_config()
+@pytest.mark.parametrize("observation", ["sensors", "avionics"])
+def test_copy_slot_gives_the_same_data_bit_for_bit(observation):
+    cfg = make_config(observation=observation)  # avionics: the sensor noise is copied too
     batch = DeploymentBatch(cfg, 3)
     s = SCENARIOS[2]
     batch.reset_one(0, np.random.default_rng(s["seed"]), validate_options(scenario_options(s), cfg))
@@ -46,8 +47,9 @@ def test_copy_slot_gives_the_same_data_bit_for_bit():
         assert np.array_equal(a[0], a[1]) and np.array_equal(a[0], a[2]), name
 
 
-def test_slot_arrays_cover_every_per_deployment_array():
-    batch = DeploymentBatch(make_config(), 5)
+@pytest.mark.parametrize("observation", ["sensors", "avionics"])
+def test_slot_arrays_cover_every_per_deployment_array(observation):
+    batch = DeploymentBatch(make_config(observation=observation), 5)
     per_slot = {
         k
         for k, v in vars(batch).items()

@@ -269,7 +269,7 @@ class DeploymentBatch:
         self.scenarios[i] = {k: scen[k] for k in SCENARIO_KEYS}
 
     # ---- copy (planners: branch a deployment and try another action sequence from there)
-    SLOT_ARRAYS = ("X", "MODE", "MET", "T", "P", "W", "DT", "SCHED", "steps", "prev")
+    SLOT_ARRAYS = ("X", "MODE", "MET", "T", "P", "W", "DT", "SCHED", "steps", "prev", "NOISE")
     """Every per-deployment array: a deployment is these rows and its scenario, nothing else."""
 
     def copy_slot(self, src: int, dst) -> None:
