@@ -29,6 +29,7 @@ from deploy_env.physics.constraints import (
     TRANS_SLIP_NEG,
     TRANS_SLIP_POS,
     TRANS_STICK,
+    accelerations,
     transmission_torque,
 )
 from deploy_env.physics.dynamics import mass_matrix_and_forces
@@ -97,6 +98,11 @@ def test_torque_while_sticking_is_the_multiplier_of_the_hinge_equations():
     assert abs(torque_b) > 0.05  # a sidewind loads the wings unevenly: a real test
     assert r["transmission_torque"] == pytest.approx(torque_b, rel=1e-9, abs=1e-12)
     assert r["transmission_torque"] == transmission_torque(x, t, P, W, mode, True)
+    # and the accelerometer uses the integrator's u' (constraints.accelerations), bit for bit
+    udot_integrator = np.empty(NU)
+    accelerations(x, t, P, W, mode, True, udot_integrator)
+    assert np.array_equal(r["accel"], accel_terms(udot_integrator, x, P))
+    np.testing.assert_allclose(udot_integrator, udot, rtol=1e-9, atol=1e-9)  # KKT's
     # the observation carries it over its scale (float32)
     assert obs[ob.AVI.TRANSMISSION_TORQUE] == pytest.approx(torque_b / 5.0, rel=1e-6)
 
@@ -174,6 +180,21 @@ def test_the_env_reads_the_slipping_clutch_in_a_strong_sidewind():
 
 
 # ---------------------------------------------------------------------------- accelerometer
+def accel_terms(udot, x, P):
+    """v' + omega x v - g in A, written term by term as the compiled sensor sums them."""
+    C = np.empty((3, 3))
+    dcm_from_quaternion(x, C)
+    v, w = x[STATE.U : STATE.U + 3], x[STATE.U + 3 : STATE.U + 6]
+    g = P[PARAM.G] * P[PARAM.GRAV_ON]
+    return np.array(
+        [
+            udot[0] + w[1] * v[2] - w[2] * v[1] - C[2, 0] * g,
+            udot[1] + w[2] * v[0] - w[0] * v[2] - C[2, 1] * g,
+            udot[2] + w[0] * v[1] - w[1] * v[0] - C[2, 2] * g,
+        ]
+    )
+
+
 def accel_from(udot, x, P):
     """Specific force at A* in A from u': v' + omega x v - g (g = g n3 in N)."""
     C = np.empty((3, 3))

@@ -196,7 +196,8 @@ def observation_names(observation: str) -> tuple[str, ...]:
 
 
 def observation_set_of_size(n) -> str:
-    """The name of the observation set with ``n`` entries (13: "sensors", 27: "privileged")."""
+    """The name of the observation set with ``n`` entries (13: "sensors", 20: "avionics",
+    27: "privileged")."""
     sizes = {len(rows): name for name, rows in OBSERVATION_SETS.items()}
     if isinstance(n, bool) or not isinstance(n, int | np.integer) or int(n) not in sizes:
         raise ValueError(f"observation size must be one of {sorted(sizes)}, got {n!r}")
