@@ -382,7 +382,9 @@ def main(argv=None) -> dict:
     ap.add_argument("--method", choices=METHODS, default="bc+pg")
     ap.add_argument("--k", type=int, default=2, help="decision step (control steps, <= 5)")
     ap.add_argument("--feature-steps", type=_seeds, default=None, help="default: k")
-    ap.add_argument("--observation", choices=("sensors", "privileged"), default="sensors")
+    ap.add_argument(
+        "--observation", choices=("sensors", "privileged", "avionics"), default="sensors"
+    )
     ap.add_argument("--tau", type=float, default=0.1)
     ap.add_argument(
         "--w-corner",

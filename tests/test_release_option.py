@@ -165,3 +165,16 @@ def test_model_fingerprint_tells_models_apart():
 
     assert model_fingerprint() == model_fingerprint({})
     assert model_fingerprint() != model_fingerprint({"roll_limit_deg": 80.0})
+
+
+@pytest.mark.parametrize("observation", ["privileged", "avionics"])
+def test_sweep_returns_do_not_depend_on_the_observation_set(observation):
+    """The pools' sweeps are run once, with the sensors set, and reused for the others (only
+    the early observations are taken again): the observation set changes neither the dynamics
+    nor the reward, so FixedGamma's episodes are the same, here in strong winds."""
+    scen = sampled(STRONG_WIND, 123_000_000, 6)
+    for g in (0.0, 15.0, 70.0, 120.0):
+        a = evaluate(FixedGamma(g), scen)
+        b = evaluate(FixedGamma(g), scen, {"observation": observation})
+        assert [r["return"] for r in a] == [r["return"] for r in b]
+        assert [r["failure"] for r in a] == [r["failure"] for r in b]

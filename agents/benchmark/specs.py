@@ -282,6 +282,13 @@ class Release(PolicyKind):
             policy = ReleaseOption.load(worker["path"])
         except (OSError, ValueError, KeyError) as e:
             raise BenchmarkError(f"release policy {worker['path']}: {e}") from None
+        by_dim = observation_by_dim()
+        if policy.obs_dim not in by_dim:
+            raise BenchmarkError(
+                f"release policy {worker['path']}: obs_dim {policy.obs_dim} is no observation set "
+                f"of the env ({by_dim})"
+            )
+        env_kwargs = {**env_kwargs, "observation": by_dim[policy.obs_dim]}
         return evaluate(policy, scenarios, env_kwargs, slots=slots)
 
 
