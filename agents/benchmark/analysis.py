@@ -113,7 +113,7 @@ def analyze(
         entry["failures"] = dict(sorted(failures.items()))
         if p.kind == "oracle":
             entry["oracle_gamma_mean"] = float(np.mean([rec["gamma"] for rec in pooled]))
-        if p.kind == "learned":
+        if p.runs:  # training seeds (learned and release-option policies)
             scores = returns_matrix(runs)
             success = np.array([[float(rec["success"]) for rec in run] for run in runs])
             entry["per_run"] = [summarize(run) for run in runs]

@@ -273,7 +273,7 @@ class Release(PolicyKind):
         return [{"kind": self.name, "path": r} for r in spec.runs]
 
     def describe(self, spec):
-        return {"files": list(spec.runs)}
+        return {"runs": list(spec.runs)}
 
     def run(self, worker, scenarios, env_kwargs, slots):
         from agents.policies.release_option import ReleaseOption
