@@ -311,23 +311,29 @@ DATASHEET = {
 SCALES = {r[0]: r[3] for r in ob.OBSERVATION_SETS["avionics"]}
 
 
+def random_episodes(e, episodes, seed=100):
+    """Observations and states of ``episodes`` episodes of env ``e`` (seeds seed + k) under
+    random actions (generator k)."""
+    rows, states = [], []
+    for k in range(episodes):
+        obs, _ = e.reset(seed=seed + k)
+        rows.append(obs)
+        rng = np.random.default_rng(k)
+        done = False
+        while not done:
+            obs, _, term, trunc, _ = e.step(int(rng.integers(0, 2)))
+            rows.append(obs)
+            states.append(e.state)
+            done = term or trunc
+    return np.array(rows, dtype=float), np.array(states)
+
+
 def paired_runs(episodes, noise, seed=100, **kwargs):
     """Observations of the same episodes (same seeds, same actions) with and without noise."""
     out = []
     for sensor_noise in (noise, False):
         e = WingDeployEnv(observation="avionics", sensor_noise=sensor_noise, **kwargs)
-        rows, states = [], []
-        for k in range(episodes):
-            obs, _ = e.reset(seed=seed + k)
-            rows.append(obs)
-            rng = np.random.default_rng(k)
-            done = False
-            while not done:
-                obs, _, term, trunc, _ = e.step(int(rng.integers(0, 2)))
-                rows.append(obs)
-                states.append(e.state)
-                done = term or trunc
-        out.append((np.array(rows, dtype=float), np.array(states)))
+        out.append(random_episodes(e, episodes, seed))
     return out
 
 
@@ -362,18 +368,7 @@ def test_noise_off_gives_the_noise_free_values(noisy_and_clean):
     """sensor_noise=False: the sensors rows are the "sensors" set's bit for bit, the avionics
     rows the noise-free readings of the state."""
     _, (clean, _) = noisy_and_clean
-    e = WingDeployEnv(observation="sensors")
-    rows = []
-    for k in range(3):
-        obs, _ = e.reset(seed=100 + k)
-        rows.append(obs)
-        rng = np.random.default_rng(k)
-        done = False
-        while not done:
-            obs, _, term, trunc, _ = e.step(int(rng.integers(0, 2)))
-            rows.append(obs)
-            done = term or trunc
-    rows = np.array(rows, dtype=float)
+    rows, _ = random_episodes(WingDeployEnv(observation="sensors"), 3)
     np.testing.assert_array_equal(clean[: len(rows), :13], rows)
     a = WingDeployEnv(observation="avionics", sensor_noise=0.0)
     obs, _ = a.reset(seed=5, options=SIDEWIND)

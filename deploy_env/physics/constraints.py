@@ -175,8 +175,9 @@ def constrained_solve(M, rhs, n0, h, nh, out, A, y):
 
 
 @njit(cache=True)
-def accelerations(x, t, P, W, mode, rigid, udot):
-    """u' in the given mode at (x, t)."""
+def _assemble_and_solve(x, t, P, W, mode, rigid, udot):
+    """M and f (with the slipping clutch's friction) at (x, t), and u' in ``mode`` into
+    ``udot``; returns (M, f)."""
     buf = np.empty(2 * NU * NU + 2 * NU + 4)
     M = buf[0 : NU * NU].reshape((NU, NU))
     A = buf[NU * NU : 2 * NU * NU].reshape((NU, NU))
@@ -187,6 +188,13 @@ def accelerations(x, t, P, W, mode, rigid, udot):
     add_clutch_friction(mode, P, f)
     nh = hinge_columns(mode, h)
     constrained_solve(M, f, 6 if rigid else 8, h, nh, udot, A, y)
+    return M, f
+
+
+@njit(cache=True)
+def accelerations(x, t, P, W, mode, rigid, udot):
+    """u' in the given mode at (x, t)."""
+    _assemble_and_solve(x, t, P, W, mode, rigid, udot)
 
 
 @njit(cache=True)
@@ -233,16 +241,7 @@ def accelerations_and_torque(x, t, P, W, mode, rigid, udot):
     slipping: the kinetic torque -T_k sgn(u9 - u10); released, or sticking with neither hinge
     free (both held: the transmission is redundant with the locks and stops and is taken to
     carry nothing): 0."""
-    buf = np.empty(2 * NU * NU + 2 * NU + 4)
-    M = buf[0 : NU * NU].reshape((NU, NU))
-    A = buf[NU * NU : 2 * NU * NU].reshape((NU, NU))
-    f = buf[2 * NU * NU : 2 * NU * NU + NU]
-    y = buf[2 * NU * NU + NU : 2 * NU * NU + 2 * NU]
-    h = buf[2 * NU * NU + 2 * NU :].reshape((2, 2))
-    mass_matrix_and_forces_into(x, t, P, W, M, f)
-    add_clutch_friction(mode, P, f)
-    nh = hinge_columns(mode, h)
-    constrained_solve(M, f, 6 if rigid else 8, h, nh, udot, A, y)
+    M, f = _assemble_and_solve(x, t, P, W, mode, rigid, udot)
     s = slip_sign(mode)
     if s != 0.0:
         return -P[PARAM.TRANS_KINETIC] * s
