@@ -1,85 +1,72 @@
 """Hyperparameter search for train.py's agents (Optuna TPE with median pruning).
 
-    python scripts/tune.py [--algo ppo] [--trials 20] [--timesteps 150000]
-                           [--out runs/tune_ppo] [--seed 0] [--storage sqlite:///runs/tune.db]
+    python scripts/tune.py [--algo ppo] [--trials 20] [--total-trials N] [--timesteps 150000]
+                           [--reports 6] [--val-episodes 100] [--seed 0] [--out runs/tune_ppo]
+                           [--storage runs/tune_ppo.journal | sqlite:///runs/tune.db]
+                           [--study-name tune_ppo] [--prune-startup 5] [--prune-warmup 1]
 
 Each trial trains ``--timesteps`` steps with sampled hyperparameters (the others from
 ``agents/hyperparams/<algo>.yml``) through ``train.main`` and scores the best mean return on
-the validation scenarios (the ``validation-random-v2`` seeds; never the held-out set); the
-validation evaluations during training are Optuna's intermediate values, so hopeless trials
-stop early.  Results go to ``--out``: ``trials.csv`` (one row per trial) and ``best.yml``
-(the best trial's values in RL Zoo format, to merge into agents/hyperparams by hand).
-Needs ``pip install -e .[tune]`` (optuna); without it a plain random search runs.  Bad
-arguments are one line on stderr (exit status 2); SIGINT / SIGTERM stop after the current
-trial's last checkpoint (exit status 130); ``--help`` writes nothing.
+the validation scenarios (the ``validation-random`` seeds of train.py; never the held-out
+set).  The first trial of a study is the YAML's own values (enqueued), so that the defaults
+are scored by the same protocol inside the study.  The validation evaluations during training
+are Optuna's intermediate values (step k = the k-th validation): Optuna's MedianPruner stops a
+trial whose best value so far is below the median of the completed trials at the same
+validation (not before ``--prune-startup`` trials have completed, nor before validation
+``--prune-warmup``; never the defaults' trial, never at a trial's last validation).
+
+Several workers: give each process (on one machine or several) the same ``--storage`` and
+``--study-name``; a worker joins the study if it exists (its protocol, the flags that define a
+trial's score, must match) and runs ``--trials`` trials or until the study has
+``--total-trials`` complete or pruned trials.  ``--storage`` is an RDB URL
+(``sqlite:///runs/tune.db``, ``postgresql://user@host/db``) or the path of a journal file
+(Optuna's JournalStorage: an append-only file with a lock, fit for a shared filesystem).  An
+interrupted study continues where it stopped when the same command is run again.
+
+Results go to ``--out``: ``trials.csv`` (one row per trial of the whole study), ``best.yml``
+(the best trial's values in RL Zoo format with the study's numbers in a comment, to merge into
+agents/hyperparams by hand) and ``trial_<n>/`` (each trial's run).  Needs
+``pip install -e .[tune]`` (optuna); without it a plain random search runs (no ``--storage``).
+Bad arguments are one line on stderr (exit status 2); SIGINT / SIGTERM stop the current trial
+(it is marked failed in the study; exit status 130); ``--help`` writes nothing.
 """
 
 from __future__ import annotations
 
-import csv
-import io
-import json
 import math
-import os
 import random
+import shlex
 import sys
 import time
+from datetime import datetime, timezone
 from pathlib import Path
 
 from agents import training
 from agents.cliutil import Parser, fail, sigterm_as_interrupt
 from agents.policies.learned import ENV_ID, canonical_algo
+from agents.training.hyperparams import load_hyperparams
+from agents.training.run import VALIDATION_RANGE
+from agents.training.tuning import (
+    best_yaml,
+    csv_text,
+    hp_flags,
+    make_storage,
+    params_hyperparams,
+    sample,
+    summary,
+    trial_rows,
+    yaml_params,
+)
 from deploy_env.files import OutputPathError, atomic_write, check_output_path
 
 PROG = "scripts/tune.py"
-
-NETS = {"small": "dict(net_arch=[64, 64])", "medium": "dict(net_arch=[128, 128])"}
-
-
-def sample(algo: str, suggest) -> dict:
-    """Hyperparameters of one trial; ``suggest(name, kind, choices_or_range)``."""
-    if algo in ("ppo", "ppo_lstm"):
-        hp = {
-            "n_steps": suggest("n_steps", "cat", [32, 64, 128]),
-            "batch_size": suggest("batch_size", "cat", [128, 256, 512]),
-            "n_epochs": suggest("n_epochs", "cat", [5, 10, 20]),
-            "gamma": suggest("gamma", "cat", [0.98, 0.99, 0.995, 0.999]),
-            "gae_lambda": suggest("gae_lambda", "cat", [0.9, 0.95, 0.98, 1.0]),
-            "learning_rate": suggest("learning_rate", "log", (1e-4, 3e-3)),
-            "ent_coef": suggest("ent_coef", "cat", [0.0, 1e-4, 1e-3, 1e-2]),
-            "clip_range": suggest("clip_range", "cat", [0.1, 0.2, 0.3]),
-            "policy_kwargs": NETS[suggest("net", "cat", list(NETS))],
-        }
-    elif algo == "a2c":
-        hp = {
-            "n_steps": suggest("n_steps", "cat", [5, 8, 16, 32]),
-            "gamma": suggest("gamma", "cat", [0.98, 0.99, 0.995, 0.999]),
-            "gae_lambda": suggest("gae_lambda", "cat", [0.9, 0.95, 1.0]),
-            "learning_rate": suggest("learning_rate", "log", (1e-4, 3e-3)),
-            "ent_coef": suggest("ent_coef", "log", (1e-6, 1e-2)),
-            "policy_kwargs": NETS[suggest("net", "cat", list(NETS))],
-        }
-    else:  # dqn, qrdqn
-        hp = {
-            "learning_rate": suggest("learning_rate", "log", (1e-4, 3e-3)),
-            "batch_size": suggest("batch_size", "cat", [64, 128, 256]),
-            "gamma": suggest("gamma", "cat", [0.98, 0.99, 0.995]),
-            "train_freq": suggest("train_freq", "cat", [1, 4, 8]),
-            "target_update_interval": suggest("target_update_interval", "cat", [500, 1000, 5000]),
-            "exploration_fraction": suggest("exploration_fraction", "cat", [0.05, 0.1, 0.2]),
-            "exploration_final_eps": suggest("exploration_final_eps", "cat", [0.0, 0.01, 0.02]),
-            "policy_kwargs": NETS[suggest("net", "cat", list(NETS))],
-        }
-    if "learning_rate" in hp and suggest("lr_schedule", "cat", ["constant", "linear"]) == "linear":
-        hp["learning_rate"] = f"lin_{hp['learning_rate']:.3g}"
-    return hp
+# the flags that define a trial's score: every worker of a study must share them
+PROTOCOL = ("algo", "timesteps", "reports", "val_episodes", "seed", "n_envs")
+PROTOCOL += ("prune_startup", "prune_warmup")
 
 
-def hp_flags(hp: dict) -> list[str]:
-    return [f"{k}:{json.dumps(v)}" for k, v in hp.items()]
-
-
-def run_trial(args, number: int, hp: dict, report=None) -> float:
+def run_trial(args, number: int, hp: dict, report=None) -> dict:
+    """train.py's run of one trial (its result dict)."""
     out = args.out / f"trial_{number:03d}"
     argv = [
         "--algo",
@@ -88,6 +75,7 @@ def run_trial(args, number: int, hp: dict, report=None) -> float:
         str(args.timesteps),
         "--seed",
         str(args.seed),
+        *(["--n-envs", str(args.n_envs)] if args.n_envs is not None else []),
         "--out",
         str(out),
         "--overwrite",
@@ -103,8 +91,12 @@ def run_trial(args, number: int, hp: dict, report=None) -> float:
         "--hyperparams",
         *hp_flags(hp),
     ]
-    result = training.main(argv, on_validate=report)
-    return float(result["best_val_return"])
+    try:
+        return training.main(argv, on_validate=report)
+    except SystemExit as e:  # train.py's own exits: 130 interrupted, 2 refused
+        if e.code == 130:
+            raise KeyboardInterrupt from None
+        raise RuntimeError(f"train.py refused trial {number} (exit status {e.code})") from None
 
 
 def main(argv=None) -> None:
@@ -112,27 +104,49 @@ def main(argv=None) -> None:
         try:
             _main(argv)
         except KeyboardInterrupt:
-            print(f"{PROG}: interrupted", file=sys.stderr)
+            print(
+                f"{PROG}: interrupted; the study keeps its finished trials (run the same "
+                "command with a --storage to continue it)",
+                file=sys.stderr,
+            )
             raise SystemExit(130) from None
+        except RuntimeError as e:
+            print(f"{PROG}: error: {e}", file=sys.stderr)
+            raise SystemExit(1) from None
 
 
-def _main(argv=None) -> None:
+def build_parser() -> Parser:
     p = Parser(prog=PROG, description=__doc__.split("\n")[0])
     p.add_argument("--algo", default="ppo")
-    p.add_argument("--trials", type=int, default=20)
-    p.add_argument("--timesteps", type=int, default=150_000)
+    p.add_argument("--trials", type=int, default=20, help="trials of this worker")
+    p.add_argument(
+        "--total-trials",
+        type=int,
+        default=None,
+        help="stop when the study has this many complete or pruned trials (all workers)",
+    )
+    p.add_argument("--timesteps", type=int, default=150_000, help="training steps per trial")
     p.add_argument("--reports", type=int, default=6, help="validations per trial")
     p.add_argument("--val-episodes", type=int, default=100)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0, help="training seed of every trial")
+    p.add_argument("--n-envs", type=int, default=None, help="training envs (the YAML's n_envs)")
     p.add_argument(
         "--storage",
         default=None,
-        help="optuna storage (e.g. sqlite:///runs/tune.db): run several tune.py processes "
-        "on one study to search in parallel",
+        help="study storage shared by workers: an RDB URL (sqlite:///runs/tune.db, "
+        "postgresql://...) or a journal file path (runs/tune.journal); default in memory",
     )
     p.add_argument("--study-name", default=None, help="optuna study name (tune_<algo>)")
+    p.add_argument("--prune-startup", type=int, default=5, help="completed trials before pruning")
+    p.add_argument("--prune-warmup", type=int, default=1, help="validations before pruning")
+    p.add_argument(
+        "--no-default-trial", action="store_true", help="do not enqueue the YAML's values"
+    )
     p.add_argument("--out", type=Path, default=None)
-    args = p.parse_args(argv)
+    return p
+
+
+def check_args(args) -> None:
     try:
         args.algo = canonical_algo(args.algo)
     except ValueError as e:
@@ -140,94 +154,235 @@ def _main(argv=None) -> None:
     for name in ("trials", "timesteps", "reports", "val_episodes"):
         if getattr(args, name) < 1:
             raise fail(PROG, f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+    if args.n_envs is not None and not 1 <= args.n_envs <= 4096:
+        raise fail(PROG, f"--n-envs must be in [1, 4096], got {args.n_envs}")
+    if args.total_trials is not None and args.total_trials < 1:
+        raise fail(PROG, f"--total-trials must be >= 1, got {args.total_trials}")
+    for name in ("prune_startup", "prune_warmup"):
+        if getattr(args, name) < 0:
+            raise fail(PROG, f"--{name.replace('_', '-')} must be >= 0, got {getattr(args, name)}")
     if not 0 <= args.seed <= 10**8:
         raise fail(PROG, f"--seed must be in [0, 100000000], got {args.seed}")
+    if args.study_name is not None and not args.study_name.strip():
+        raise fail(PROG, "--study-name must not be empty")
     args.out = args.out or Path("runs") / f"tune_{args.algo}"
     try:
         if args.out.exists() and not args.out.is_dir():
             raise OutputPathError(f"--out {args.out}: is not a directory")
         check_output_path(args.out / "best.yml", "--out")
+        check_output_path(args.out / "trials.csv", "--out")
     except OutputPathError as e:
         raise fail(PROG, str(e)) from None
-    args.out.mkdir(parents=True, exist_ok=True)
-    rows: list[dict] = []
 
-    def record(number, hp, value, seconds, state):
-        rows.append({"trial": number, "value": value, "seconds": seconds, "state": state, **hp})
-        keys = sorted({k for r in rows for k in r}, key=lambda k: (k not in ("trial", "value"), k))
-        name = "trials.csv" if args.storage is None else f"trials_{os.getpid()}.csv"
-        buf = io.StringIO()
-        w = csv.DictWriter(buf, keys)
-        w.writeheader()
-        w.writerows(rows)
-        atomic_write(args.out / name, buf.getvalue(), name)
-        print(f"trial {number}: {state} value {value:.4f} in {seconds:.0f} s  {hp}", flush=True)
 
+def _main(argv=None) -> None:
+    args = build_parser().parse_args(argv)
+    check_args(args)
+    command = shlex.join(["python", PROG, *(sys.argv[1:] if argv is None else argv)])
     try:
         import optuna
     except ImportError:
         optuna = None
-    best_hp, best_value = None, -math.inf
+    if optuna is None and args.storage is not None:
+        raise fail(PROG, "--storage needs optuna: pip install -e .[tune]")
+    try:
+        storage = make_storage(args.storage)
+    except Exception as e:  # a bad path, an unknown scheme, a database that cannot be reached
+        raise fail(PROG, f"--storage {args.storage}: {_one_line(e)}") from None
+    defaults = None
+    if not args.no_default_trial:
+        defaults = load_hyperparams(args.algo)
+        try:
+            yaml_params(args.algo, defaults)
+        except ValueError as e:
+            print(f"{PROG}: the YAML's values are not enqueued: {e}", file=sys.stderr)
+            defaults = None
     if optuna is not None:
-
-        def objective(trial):
-            def suggest(name, kind, space):
-                if kind == "cat":
-                    return trial.suggest_categorical(name, space)
-                return trial.suggest_float(name, *space, log=True)
-
-            hp = sample(args.algo, suggest)
-            t0 = time.perf_counter()
-
-            def report(entry):
-                trial.report(entry["mean_return"], entry["step"])
-                if trial.should_prune():
-                    raise optuna.TrialPruned()
-
-            try:
-                value = run_trial(args, trial.number, hp, report)
-            except optuna.TrialPruned:
-                record(trial.number, hp, math.nan, time.perf_counter() - t0, "pruned")
-                raise
-            record(trial.number, hp, value, time.perf_counter() - t0, "complete")
-            return value
-
-        study = optuna.create_study(
-            study_name=args.study_name or f"tune_{args.algo}",
-            storage=args.storage,
-            load_if_exists=args.storage is not None,
-            direction="maximize",
-            # processes sharing a storage must not draw the same trials
-            sampler=optuna.samplers.TPESampler(
-                seed=args.seed if args.storage is None else None, n_startup_trials=5
-            ),
-            pruner=optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=1),
-        )
-        study.optimize(objective, n_trials=args.trials)
-        best_value = study.best_value
-        best_hp = sample(args.algo, lambda name, kind, space: study.best_params[name])
+        rows, best_hp = optuna_search(args, optuna, storage, defaults)
     else:
-        rng = random.Random(args.seed)
-        for number in range(args.trials):
+        rows, best_hp = random_search(args, defaults)
+    write_outputs(args, rows, best_hp, command)
 
-            def suggest(name, kind, space):
-                if kind == "cat":
-                    return rng.choice(space)
-                lo, hi = space
-                return math.exp(rng.uniform(math.log(lo), math.log(hi)))
 
-            hp = sample(args.algo, suggest)
-            t0 = time.perf_counter()
-            value = run_trial(args, number, hp)
-            record(number, hp, value, time.perf_counter() - t0, "complete")
-            if value > best_value:
-                best_hp, best_value = hp, value
-    import yaml
+def _one_line(e: Exception) -> str:
+    text = str(e).strip().splitlines()
+    return f"{type(e).__name__}: {text[0] if text else ''}"
 
-    text = f"# best validation mean return {best_value:.4f} after {args.timesteps} steps\n"
-    text += yaml.safe_dump({ENV_ID: best_hp}, sort_keys=False)
+
+def _print_trial(row: dict) -> None:
+    print(
+        f"trial {row['trial']}: {row['state']} value {row['value']:.4f} "
+        f"({row['reports']} validations, {row['seconds']:.0f} s, {row['source']})",
+        flush=True,
+    )
+
+
+def optuna_search(args, optuna, storage, defaults):
+    from optuna.study import MaxTrialsCallback
+    from optuna.trial import TrialState
+
+    optuna.logging.set_verbosity(optuna.logging.ERROR)  # one line per trial is ours
+    name = args.study_name or f"tune_{args.algo}"
+    protocol = {k: getattr(args, k) for k in PROTOCOL} | {"env_id": ENV_ID}
+    try:
+        study = optuna.create_study(
+            study_name=name,
+            storage=storage,
+            load_if_exists=True,
+            direction="maximize",
+            pruner=optuna.pruners.MedianPruner(
+                n_startup_trials=args.prune_startup, n_warmup_steps=args.prune_warmup
+            ),
+        )
+        saved = study.user_attrs.get("protocol")
+        if saved is None:
+            study.set_user_attr("protocol", protocol)
+        elif saved != protocol:
+            diff = ", ".join(
+                f"{k} {saved.get(k)!r} (this worker: {protocol.get(k)!r})"
+                for k in sorted(set(saved) | set(protocol))
+                if saved.get(k) != protocol.get(k)
+            )
+            raise fail(PROG, f"--study-name {name}: the study in --storage has {diff}")
+    except SystemExit:
+        raise
+    except Exception as e:
+        raise fail(PROG, f"--storage {args.storage}: {_one_line(e)}") from None
+    trials = study.get_trials(deepcopy=False)
+    # the first worker draws reproducibly from --seed; a joining worker must draw other trials
+    study.sampler = optuna.samplers.TPESampler(
+        seed=args.seed if not trials else None, n_startup_trials=5, constant_liar=True
+    )
+    if defaults is not None and not any(
+        t.user_attrs.get("source") == "defaults" and t.state != TrialState.FAIL for t in trials
+    ):
+        study.enqueue_trial(yaml_params(args.algo, defaults), user_attrs={"source": "defaults"})
+
+    def objective(trial):
+        def suggest(pname, kind, space):
+            if kind == "cat":
+                return trial.suggest_categorical(pname, space)
+            return trial.suggest_float(pname, *space, log=True)
+
+        hp = sample(args.algo, suggest)
+        trial.set_user_attr("hyperparams", hp)
+        prunable = trial.user_attrs.get("source") != "defaults"
+        k = [0]
+
+        def report(entry):
+            trial.report(entry["mean_return"], k[0])
+            k[0] += 1
+            if prunable and entry["step"] < args.timesteps and trial.should_prune():
+                trial.set_user_attr("num_timesteps", entry["step"])
+                raise optuna.TrialPruned(
+                    f"validation {k[0] - 1} at {entry['step']} steps: {entry['mean_return']:.4f}"
+                )
+
+        result = run_trial(args, trial.number, hp, report)
+        trial.set_user_attr("num_timesteps", result["num_timesteps"])
+        trial.set_user_attr("best_step", result["best_step"])
+        return float(result["best_val_return"])
+
+    def after_trial(study, frozen):
+        rows = trial_rows(study.get_trials(deepcopy=False))
+        atomic_write(args.out / "trials.csv", csv_text(rows), "trials.csv")
+        _print_trial(next(r for r in rows if r["trial"] == frozen.number))
+
+    finished = (TrialState.COMPLETE, TrialState.PRUNED)
+    n_finished = len(study.get_trials(deepcopy=False, states=finished))
+    args.out.mkdir(parents=True, exist_ok=True)
+    if args.total_trials is not None and n_finished >= args.total_trials:
+        print(f"study {name} already has {n_finished} >= --total-trials finished trials")
+    else:
+        callbacks = [after_trial]
+        if args.total_trials is not None:
+            # other workers' running trials count: the study stops at --total-trials, not one
+            # more per worker (a trial of a killed worker counts until it is marked failed:
+            # at once with an RDB storage's heartbeat, never in a journal file)
+            running = (*finished, TrialState.RUNNING)
+            callbacks.append(MaxTrialsCallback(args.total_trials, states=running))
+        study.optimize(objective, n_trials=args.trials, callbacks=callbacks)
+    rows = trial_rows(study.get_trials(deepcopy=False))
+    done = [t for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))]
+    best_hp = None
+    if done:
+        best = max(done, key=lambda t: t.value)
+        best_hp = best.user_attrs.get("hyperparams") or params_hyperparams(args.algo, best.params)
+    return rows, best_hp
+
+
+def random_search(args, defaults):
+    """The fallback without optuna: random draws from the same space, no pruning."""
+    rng = random.Random(args.seed)
+    rows: list[dict] = []
+    best_hp, best_value = None, -math.inf
+    args.out.mkdir(parents=True, exist_ok=True)
+    n = args.trials if args.total_trials is None else min(args.trials, args.total_trials)
+    for number in range(n):
+
+        def suggest(name, kind, space):
+            if kind == "cat":
+                return rng.choice(space)
+            lo, hi = space
+            return math.exp(rng.uniform(math.log(lo), math.log(hi)))
+
+        if number == 0 and defaults is not None:
+            params = yaml_params(args.algo, defaults)
+            hp, source = params_hyperparams(args.algo, params), "defaults"
+        else:
+            hp, source = sample(args.algo, suggest), "sampler"
+        t0 = time.perf_counter()
+        reports: list[float] = []
+        result = run_trial(args, number, hp, lambda e, r=reports: r.append(e["mean_return"]))
+        value = float(result["best_val_return"])
+        rows.append(
+            {
+                "trial": number,
+                "state": "complete",
+                "value": value,
+                "seconds": round(time.perf_counter() - t0, 1),
+                "source": source,
+                "reports": len(reports),
+                "last_report": reports[-1] if reports else math.nan,
+                "timesteps": result["num_timesteps"],
+                **hp,
+            }
+        )
+        atomic_write(args.out / "trials.csv", csv_text(rows), "trials.csv")
+        _print_trial(rows[-1])
+        if value > best_value:
+            best_hp, best_value = hp, value
+    return rows, best_hp
+
+
+def write_outputs(args, rows: list[dict], best_hp: dict | None, command: str) -> None:
+    atomic_write(args.out / "trials.csv", csv_text(rows), "trials.csv")
+    s = summary(rows)
+    if best_hp is None or s["best"] is None:
+        print(f"no completed trial; {args.out / 'trials.csv'} lists the {len(rows)} trials")
+        return
+    best, default = s["best"], s["default"]
+    when = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    header = [
+        f"{PROG} study {args.study_name or 'tune_' + args.algo} on {ENV_ID}, {when}",
+        f"command: {command}",
+        f"protocol: {args.timesteps} training steps per trial (seed {args.seed}), "
+        f"{args.reports} validations on the first {args.val_episodes} {VALIDATION_RANGE} "
+        "scenarios; value = the best validation mean return",
+        f"trials: {s['trials']} ({s['complete']} complete, {s['pruned']} pruned, "
+        f"{s['failed']} failed" + (f", {s['running']} running)" if s["running"] else ")"),
+        f"best: trial {best['trial']}, value {best['value']:.4f}",
+    ]
+    if default is not None and default["state"] == "complete":
+        delta = best["value"] - default["value"]
+        header.append(
+            f"defaults (agents/hyperparams/{args.algo}.yml): trial {default['trial']}, value "
+            f"{default['value']:.4f}; best - defaults = {delta:+.4f}"
+        )
+    text = best_yaml(ENV_ID, best_hp, header)
     atomic_write(args.out / "best.yml", text, "best.yml")
-    print(f"best value {best_value:.4f}: {best_hp}\nwritten to {args.out / 'best.yml'}")
+    print("\n".join(header))
+    print(f"written to {args.out / 'best.yml'} and {args.out / 'trials.csv'}")
 
 
 if __name__ == "__main__":

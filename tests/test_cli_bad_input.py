@@ -358,6 +358,12 @@ BAD_INPUT_CASES = [
         r"^scripts/tune.py: error: --trials must be >= 1, got 0",
     ),
     (
+        "scripts/tune.py --total-trials 0",
+        lambda: script("tune", "--total-trials", "0", "--out", str(_scratch() / "t")),
+        SystemExit,
+        r"^scripts/tune.py: error: --total-trials must be >= 1, got 0",
+    ),
+    (
         "scripts/tune.py --out an existing file",
         lambda: script("tune", "--out", existing_file()),
         SystemExit,
