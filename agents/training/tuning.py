@@ -28,10 +28,14 @@ RDB_SCHEMES = ("sqlite", "postgresql", "mysql", "mariadb", "oracle", "mssql")
 def sample(algo: str, suggest) -> dict:
     """Hyperparameters of one trial; ``suggest(name, kind, choices_or_range)``."""
     if algo in ("ppo", "ppo_lstm"):
+        # every point must leave train.py's default run within its 10 minutes on 2 cores: CPU
+        # of 65k PPO steps (32 envs, n_steps 64) measured at 12 s for 10 epochs of batch 256
+        # [64, 64] (ppo.yml), 14 s with [128, 128], 17 s with 20 epochs, 7 s for 5 epochs of
+        # 512; so no batch 128 and at most 15 epochs (the costliest point ~1.4x ppo.yml's)
         hp = {
             "n_steps": suggest("n_steps", "cat", [32, 64, 128]),
-            "batch_size": suggest("batch_size", "cat", [128, 256, 512]),
-            "n_epochs": suggest("n_epochs", "cat", [5, 10, 20]),
+            "batch_size": suggest("batch_size", "cat", [256, 512, 1024]),
+            "n_epochs": suggest("n_epochs", "cat", [5, 10, 15]),
             "gamma": suggest("gamma", "cat", [0.98, 0.99, 0.995, 0.999]),
             "gae_lambda": suggest("gae_lambda", "cat", [0.9, 0.95, 0.98, 1.0]),
             "learning_rate": suggest("learning_rate", "log", (1e-4, 3e-3)),
