@@ -157,6 +157,7 @@ def test_sigterm_during_training_keeps_the_checkpoint_and_resumes(tmp_path, monk
         ["-m", "agents.scenarios"],
         ["-m", "agents.benchmark.headroom"],
         ["scripts/tune.py"],
+        ["scripts/tune_rescore.py"],
         ["scripts/wind_rule.py"],
         ["scripts/bench_eval.py"],
     ],

@@ -20,11 +20,16 @@ ROOT = Path(__file__).resolve().parents[1]
 TINY = ["--timesteps", "256", "--n-envs", "2", "--reports", "2", "--val-episodes", "2"]
 
 
-def load_tune():
-    spec = importlib.util.spec_from_file_location("tune_script", ROOT / "scripts" / "tune.py")
+def load_script(name: str):
+    path = ROOT / "scripts" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(f"{name}_script", path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
+
+
+def load_tune():
+    return load_script("tune")
 
 
 def read_rows(out: Path) -> list[dict]:
@@ -56,10 +61,12 @@ def test_the_defaults_map_into_the_search_space_and_back():
     params = yaml_params("ppo", hp)
     back = params_hyperparams("ppo", params)
     for key, value in back.items():
-        if key == "learning_rate":
-            assert float(value[4:]) == float(str(hp[key])[4:])
+        if key == "learning_rate" and isinstance(value, str):  # lin_<x>, printed to 3 digits
+            assert float(value[4:]) == pytest.approx(float(str(hp[key])[4:]), rel=1e-3)
         else:
             assert value == hp[key], key
+    linear = {**hp, "learning_rate": "lin_1e-3"}
+    assert params_hyperparams("ppo", yaml_params("ppo", linear))["learning_rate"] == "lin_0.001"
     check_hyperparams("ppo", {**hp, **back})
     with pytest.raises(ValueError, match="n_steps 48 of the defaults"):
         yaml_params("ppo", {**hp, "n_steps": 48})
@@ -98,6 +105,15 @@ def test_two_invocations_share_a_journal_study_and_stop_at_total_trials(tmp_path
     assert best == study.best_trial.user_attrs["hyperparams"]
     check_hyperparams("ppo", best)
     capsys.readouterr()
+    rescore = load_script("tune_rescore")
+    rescore.main(["--out", str(out), "--episodes", "3"])
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert "scenarios 2..4 (the trials selected on 0..1)" in lines[0]
+    assert [line.split(":")[0] for line in lines[1:]] == [
+        "trial   0 (defaults)",
+        "trial   1 (sampler)",
+    ]
+    assert "vs defaults" in lines[2] and "vs defaults" not in lines[1]
     tune.main(["--trials", "5", *common])  # the study is complete: no trial more
     assert "already has 2 >= --total-trials" in capsys.readouterr().out
     assert len(read_rows(out)) == 2
@@ -194,3 +210,10 @@ def test_the_search_space_draws_valid_hyperparameters():
                 lambda n, kind, space: rng.choice(space) if kind == "cat" else rng.uniform(*space),
             )
             check_hyperparams(algo, hp, f"{algo} draw")
+
+
+def test_rescore_refuses_a_directory_without_a_study(tmp_path, capsys):
+    with pytest.raises(SystemExit) as err:
+        load_script("tune_rescore").main(["--out", str(tmp_path)])
+    line = capsys.readouterr().err.strip()
+    assert err.value.code == 2 and "\n" not in line and "no trials.csv" in line
