@@ -12,6 +12,22 @@
 #   Previous values: n_steps 64, batch 256, 10 epochs, gamma 0.99, gae_lambda 0.95, lr lin_1e-3,
 #   clip 0.2.  (The study ran with v1's training winds +-14 / +-17 m/s in env_kwargs; those are
 #   narrower than v2's default +-15 / +-18, so v2 trains on the task's own distribution.)
+#   Both maxima are biased upwards (a trial's best validation, the best of 20 trials on the
+#   same 200 scenarios).  `python scripts/tune_rescore.py --out runs/tune_ppo_v2` re-scores
+#   the trials' best/ models on validation scenarios 200..1199: trial 14 4.0964, the previous
+#   values 3.8532, paired +0.2432 [+0.0399, +0.4763] (95 %); best constant 112 deg 3.8000
+#   (results/tune_ppo_v2/rescore.txt; trial 1 re-scores highest, 4.2453, against a study
+#   value of 3.9987: 200 scenarios rank trials only to ~0.2).  At train.py's 1.2M steps (on
+#   57293fd, with the +-14 / +-17 training winds) the advantage is not measurable: best/
+#   models on those 1000 scenarios 4.2203 vs 4.1693 (previous values), +0.0509 [-0.0771,
+#   +0.1928]; final models 3.8624 vs 4.1134, -0.2510 [-0.4339, -0.0926]: the constant
+#   learning rate found at 300k steps keeps the policy moving (best validation at 188k of
+#   1.2M steps); lin_1.031e-3 instead: held-out best/ 3.8031, final 3.8297 (best constant
+#   3.6378).
+#   `python train.py` with this file (f7f9abd): 277 s wall (266 s CPU, load ~6); held-out 200
+#   scenarios: ppo (best) 3.9736, +0.3358 [+0.0332, +0.7209] over the best constant 112 deg
+#   (3.6378), P(improvement) 0.32, success 0.960 vs 0.945; ppo (final) 3.7653, +0.1275
+#   [-0.0006, +0.3451], no difference (its best validation at 250k of the 1.2M steps).
 # * n_envs 32: WingDeploySB3VecEnv steps 5.1k/s at 8 envs, 7.9k/s at 16, 8.7k/s at 32 (its
 #   serial numba loop); numba's parallel loop (``parallel=True``, opt-in) was slower on the
 #   2 shared cores (2.5k/s at 64, 4.4k/s at 128): its OpenMP threads compete with torch.
