@@ -9,7 +9,7 @@ $(STAMP): pyproject.toml
 	$(BIN)/pip install --upgrade pip
 	# CPU build of PyTorch first: a plain `torch` requirement would pull a multi-GB CUDA build.
 	$(BIN)/pip install "torch==2.13.0"
-	$(BIN)/pip install -e ".[dev,stats,ray]"
+	$(BIN)/pip install -e ".[dev,stats,ray,tune]"
 	touch $(STAMP)
 
 .PHONY: setup train test bench figures
