@@ -108,7 +108,7 @@ def test_headroom_command_end_to_end(tmp_path, capsys):
     out = tmp_path / "h.json"
     rc = headroom.main(
         ["--variants", "strong", "--episodes", "4", "--validation-episodes", "3",
-         "--plan-episodes", "2", "--plan-every", "20", "--json", str(out),
+         "--plan-episodes", "2", "--plan-every", "20", "--plan-oracle-failures", "--json", str(out),
          "--markdown", str(tmp_path / "h.md")]
     )  # fmt: skip
     assert rc == 0
@@ -121,6 +121,10 @@ def test_headroom_command_end_to_end(tmp_path, capsys):
     c2, o2, plan = v["planner_rows"]
     assert plan["episodes"] == 2 and plan["mean_return"] >= o2["mean_return"]
     assert "clairvoyant planner" in (tmp_path / "h.md").read_text()
+    f = v["planner_on_oracle_failures"]
+    lost = round((1.0 - oracle["success_rate"]) * 4)
+    assert f["oracle_failures"] == lost and 0 <= f["planner_saved"] <= lost
+    assert f["ceiling_success_rate"] == (4 - lost + f["planner_saved"]) / 4
     assert "best constant" in capsys.readouterr().out
 
 

@@ -2,7 +2,8 @@
 
     python -m agents.benchmark.headroom [--variants random,strong,gusty] [--episodes 300]
         [--validation-episodes 300] [--plan-episodes 100] [--plan-every 4]
-        [--policies release:FILE,... ppo:RUN_DIR ...] [--json results/headroom.json]
+        [--plan-oracle-failures] [--policies release:FILE,... ppo:RUN_DIR ...]
+        [--json results/headroom.json]
         [--markdown results/headroom.md]
 
 For each variant (its scenario family: ``random`` = ``WingDeploy-v2``, ``strong`` =
@@ -16,6 +17,8 @@ scenarios of its test set:
   ``--plan-episodes`` test scenarios, started from each scenario's oracle gamma, deciding every
   ``--plan-every`` control steps: engage / release sequences, re-engagement included; the
   ceiling of any policy (it knows the whole wind);
+* with ``--plan-oracle-failures``, the planner on every test scenario the oracle fails: how
+  many a closed loop saves that no gamma saves (the ceiling's success rate);
 * the policies of ``--policies`` (benchmark tokens, :mod:`agents.benchmark.specs`), each
   training seed run on the test scenarios.
 
@@ -77,6 +80,7 @@ def variant_headroom(
     plan_every: int,
     policies: list,
     log=print,
+    plan_failures: bool = False,
 ) -> dict:
     """The headroom of one variant (see the module docstring)."""
     test_name = f"{family}-v{FAMILIES[family].version}"
@@ -124,6 +128,20 @@ def variant_headroom(
                 sum(p["success"] and not o["success"] for p, o in zip(plans, o_m, strict=True))
             ),
         }
+    failures = None
+    if plan_failures:  # the ceiling's success: can a closed loop save what no gamma saves?
+        lost = [k for k, o in enumerate(oracle) if not o["success"]]
+        planner = ClairvoyantPlanner(every=plan_every)
+        saved = sum(
+            bool(planner.plan(test[k], extra_gammas=[oracle[k]["gamma"]])["success"]) for k in lost
+        )
+        n_ok = sum(bool(o["success"]) for o in oracle)
+        failures = {
+            "oracle_failures": len(lost),
+            "planner_saved": int(saved),
+            "ceiling_success_rate": (n_ok + saved) / len(test),
+        }
+        log(f"{test_name}: planner saves {saved} of the oracle's {len(lost)} failures")
     return {
         "variant": VARIANTS[VARIANT_OF[family]].id,
         "winds": VARIANTS[VARIANT_OF[family]].text,
@@ -135,6 +153,7 @@ def variant_headroom(
         / abs(summarize(constant)["return"]),
         "rows": rows,
         "planner_rows": plan_rows,
+        "planner_on_oracle_failures": failures,
     }
 
 
@@ -170,6 +189,14 @@ def markdown(results: list[dict], command: str) -> str:
                 f"scenarios, re-engages in {p['reengaged']}, and completes "
                 f"{p['saved_beyond_oracle']} that the oracle does not.",
             ]
+        f = v.get("planner_on_oracle_failures")
+        if f:
+            lines += [
+                "",
+                f"On the oracle's {f['oracle_failures']} failures the planner saves "
+                f"{f['planner_saved']}: the closed-loop ceiling of the success rate is at least "
+                f"{f['ceiling_success_rate']:.3f}.",
+            ]
         lines.append("")
     return "\n".join(lines)
 
@@ -185,6 +212,11 @@ def main(argv=None) -> int:
     ap.add_argument("--validation-episodes", type=int, default=300)
     ap.add_argument("--plan-episodes", type=int, default=100)
     ap.add_argument("--plan-every", type=int, default=4)
+    ap.add_argument(
+        "--plan-oracle-failures",
+        action="store_true",
+        help="also run the planner on every test scenario the oracle fails (the ceiling's success)",
+    )
     ap.add_argument("--policies", nargs="*", default=[])
     ap.add_argument("--json", default=None)
     ap.add_argument("--markdown", default=None)
@@ -220,6 +252,7 @@ def main(argv=None) -> int:
                     args.plan_every,
                     policies,
                     log=lambda m: print(m, file=sys.stderr, flush=True),
+                    plan_failures=args.plan_oracle_failures,
                 )
                 for f in families
             ]
