@@ -105,9 +105,9 @@ def variant_headroom(
             rows.append(row(f"{spec.label} seed {k}" if len(recs) > 1 else spec.label, r, constant))
         log(f"{test_name}: {spec.label} done")
     plan_rows = []
+    planner = ClairvoyantPlanner(every=plan_every)
     if plan_episodes > 0:
         m = min(plan_episodes, len(test))
-        planner = ClairvoyantPlanner(every=plan_every)
         t1 = time.perf_counter()
         plans = [
             planner.plan(s, extra_gammas=[o["gamma"]])
@@ -131,7 +131,6 @@ def variant_headroom(
     failures = None
     if plan_failures:  # the ceiling's success: can a closed loop save what no gamma saves?
         lost = [k for k, o in enumerate(oracle) if not o["success"]]
-        planner = ClairvoyantPlanner(every=plan_every)
         saved = sum(
             bool(planner.plan(test[k], extra_gammas=[oracle[k]["gamma"]])["success"]) for k in lost
         )

@@ -29,6 +29,19 @@ OBS_LOCK_B, OBS_LOCK_C, OBS_TIME = OBS.LOCKED_B, OBS.LOCKED_C, OBS.TIME
 SENSOR_DIM = len(SENSOR_ROWS)
 
 
+def mean_hinge_deg(obs, gamma0_deg: float = GAMMA0_DEG) -> np.ndarray:
+    """The mean hinge angle (deg) of each row of a 2-d observation array, as the note's rule
+    reads it (the observation holds q / gamma0; the sum in float64)."""
+    o = np.asarray(obs, dtype=np.float64)
+    return 0.5 * (o[:, OBS_Q9] + o[:, OBS_Q10]) * gamma0_deg
+
+
+def gamma_reached(mean_deg, gamma_deg):
+    """The rule's release condition (note Eq. 4): the mean hinge angle has reached gamma, or
+    gamma <= 0 (released from launch).  Scalars or arrays."""
+    return (mean_deg >= gamma_deg) | (gamma_deg <= 0.0)
+
+
 def check_gamma(gamma_deg) -> float:
     """``gamma_deg`` as a float in [0, 180] deg (a number: not a string, not a bool)."""
     return checks.number("gamma_deg", gamma_deg, 0.0, 180.0, unit="deg")
@@ -70,10 +83,7 @@ class FixedGamma:
         if episode_start is not None:
             new_episode = new_episode | np.asarray(episode_start, dtype=bool).reshape(n)
         released[new_episode] = False
-        mean_deg = 0.5 * (obs2[:, OBS_Q9] + obs2[:, OBS_Q10]) * self.gamma0_deg
-        released |= mean_deg >= self.gamma_deg
-        if self.gamma_deg <= 0.0:
-            released[:] = True
+        released |= gamma_reached(mean_hinge_deg(obs2, self.gamma0_deg), self.gamma_deg)
         action = np.where(released, 0, 1).astype(np.int64)
         self._released = released
         out_state = released.copy()
@@ -121,6 +131,5 @@ class GammaSweep:
         if episode_start is not None:
             new |= np.asarray(episode_start, dtype=bool)
         released[new] = False
-        mean_deg = 0.5 * (obs[:, OBS_Q9] + obs[:, OBS_Q10]) * GAMMA0_DEG
-        released |= (mean_deg >= gamma) | (gamma <= 0.0)
+        released |= gamma_reached(mean_hinge_deg(obs), gamma)
         return np.where(released, 0, 1).astype(np.int64), released

@@ -29,7 +29,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from agents.evaluation import FINAL_KEYS, scenario_options
-from agents.policies.fixed_gamma import GAMMA0_DEG, OBS_Q9, OBS_Q10, check_gamma
+from agents.policies.fixed_gamma import check_gamma, gamma_reached, mean_hinge_deg
 from deploy_env import checks
 from deploy_env.envs.batch import DeploymentBatch, make_config, validate_options
 from deploy_env.physics.constraints import MODE_ENGAGED
@@ -37,12 +37,6 @@ from deploy_env.physics.state import STATE
 
 NEVER = 1e9  # a gamma never reached: "engaged from now on"
 DEFAULT_GAMMAS = tuple(float(g) for g in np.arange(0.0, 121.0, 10.0)) + (NEVER,)
-
-
-def _mean_deg(obs: np.ndarray) -> np.ndarray:
-    """The mean hinge angle (deg) as FixedGamma reads it from the observation."""
-    o = np.asarray(obs, dtype=np.float64)
-    return 0.5 * (o[:, OBS_Q9] + o[:, OBS_Q10]) * GAMMA0_DEG
 
 
 class ClairvoyantPlanner:
@@ -103,8 +97,8 @@ class ClairvoyantPlanner:
                     batch, obs, first, branch_gamma, inc_gamma, inc_latched, max_steps
                 )
             else:  # follow the chosen branch's rule
-                mean = _mean_deg(obs[:1])[0]
-                inc_latched = inc_latched or mean >= inc_gamma or inc_gamma <= 0.0
+                mean = mean_hinge_deg(obs[:1])[0]
+                inc_latched = inc_latched or bool(gamma_reached(mean, inc_gamma))
                 a = 0 if inc_latched else 1
             if release < 0.0 and batch.MODE[0, MODE_ENGAGED] != 0 and a == 0:
                 release = float(np.degrees(batch.X[0, STATE.Q9 : STATE.Q9 + 2].mean()))
@@ -145,15 +139,15 @@ class ClairvoyantPlanner:
         nb = batch.n - 1
         slots = np.arange(1, 1 + nb)
         batch.copy_slot(0, slots)
-        mean0 = _mean_deg(obs[:1])[0]
+        mean0 = mean_hinge_deg(obs[:1])[0]
         # branch 0 (slot 1): the incumbent rule with its latch; then the (first, gamma) pairs
         g = np.concatenate([[inc_gamma], branch_gamma])
         latched = np.zeros(nb, bool)
-        latched[0] = inc_latched or mean0 >= inc_gamma or inc_gamma <= 0.0
+        latched[0] = inc_latched or gamma_reached(mean0, inc_gamma)
         a0 = np.concatenate([[0 if latched[0] else 1], first])
         # a branch that starts released latches a gamma already passed (it never re-engages
         # toward an angle below it) and follows its gamma otherwise
-        latched[1:] = (mean0 >= g[1:]) | (g[1:] <= 0.0)
+        latched[1:] = gamma_reached(mean0, g[1:])
         latched_now = latched.copy()
         ret = np.zeros(1 + nb)
         live = np.zeros(1 + nb, bool)
@@ -164,8 +158,7 @@ class ClairvoyantPlanner:
         firstly = True
         while live.any():
             if not firstly:
-                mean = _mean_deg(o[1:])
-                latched |= (mean >= g) | (g <= 0.0)
+                latched |= gamma_reached(mean_hinge_deg(o[1:]), g)
                 act[1:] = np.where(latched, 0, 1)
             firstly = False
             o, r, term, _, _ = batch.step(act, live)
