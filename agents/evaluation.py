@@ -154,5 +154,31 @@ def summarize(records: Sequence[dict]) -> dict:
     }
 
 
+def comparison_row(label: str, records: Sequence[dict], reference=None, **boot) -> dict:
+    """One row of a comparison table (records need only ``success`` and ``return``): success
+    [Wilson 95 %], mean return and, against
+    ``reference`` (records of the same scenarios), the paired per-scenario return difference
+    [paired bootstrap, :func:`agents.stats.paired_difference_interval`; ``boot`` its options],
+    the verdict and the probability of improvement."""
+    from agents import stats
+
+    x = np.array([r["return"] for r in records], dtype=float)
+    n, wins = len(records), int(sum(bool(r["success"]) for r in records))
+    out = {
+        "policy": label,
+        "episodes": n,
+        "success_rate": wins / n if n else math.nan,
+        "success_ci": list(stats.wilson_interval(wins, n)),
+        "mean_return": float(x.mean()) if n else math.nan,
+    }
+    if reference is not None:
+        y = np.array([r["return"] for r in reference], dtype=float)
+        d, ci = stats.paired_difference_interval(x, y, **boot)
+        poi = stats.probability_of_improvement(x[None, :], y[None, :])
+        out |= {"delta_return": d, "delta_ci": list(ci), "verdict": stats.verdict(ci)}
+        out["p_improvement"] = poi
+    return out
+
+
 def fixed_gamma_policies(gammas) -> dict:
     return {f"fixed:{check_gamma(g):g}": FixedGamma(g) for g in gammas}

@@ -32,8 +32,8 @@ from pathlib import Path
 
 import numpy as np
 
-from agents import FixedGamma
-from agents.evaluation import evaluate
+from agents import FixedGamma, stats
+from agents.evaluation import comparison_row, evaluate
 from agents.policies.release_option import MLPChooser, ReleaseOption
 from agents.release_option_data import (
     CORNER_SEED0,
@@ -44,7 +44,6 @@ from agents.release_option_data import (
     sweep,
 )
 from agents.scenarios import load_scenarios
-from agents.stats import wilson_interval
 
 METHODS = ("bc", "bc+pg", "bc+ppo", "pg")
 
@@ -254,31 +253,21 @@ def _ppo_finetune(torch, train, val, best, net, mean, scale, seed, steps, check,
 # ------------------------------------------------------------------------------ measuring
 def paired_bootstrap(diff: np.ndarray, reps: int = 10_000, seed: int = 0) -> tuple[float, float]:
     """95 % percentile interval of the mean of per-scenario differences (scenarios resampled;
-    ``diff`` (scenarios,) or (runs, scenarios): the runs' mean per scenario is resampled)."""
+    ``diff`` (scenarios,) or (runs, scenarios): the runs' mean per scenario is resampled), by
+    :func:`agents.stats.paired_difference_interval`."""
     d = np.asarray(diff, dtype=np.float64)
     d = d.mean(axis=0) if d.ndim == 2 else d
-    rng = np.random.default_rng(seed)
-    idx = rng.integers(0, d.size, size=(reps, d.size))
-    means = d[idx].mean(axis=1)
-    return float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))
+    return stats.paired_difference_interval(d, np.zeros(d.size), reps=reps, seed=seed)[1]
 
 
 def row(name, recs, base=None) -> dict:
-    succ = np.array([r["success"] for r in recs], dtype=bool)
-    ret = np.array([r["return"] for r in recs])
-    out = {
-        "policy": name,
-        "success": float(succ.mean()),
-        "success_ci": list(wilson_interval(int(succ.sum()), succ.size)),
-        "return": float(ret.mean()),
-    }
+    """:func:`agents.evaluation.comparison_row` under this script's keys (its results files)."""
+    r = comparison_row(name, recs, base, reps=10_000)
+    out = {k: r[k] for k in ("policy", "success_ci")}
+    out |= {"success": r["success_rate"], "return": r["mean_return"]}
     if base is not None:
-        d = ret - np.array([r["return"] for r in base])
-        out.update(
-            diff=float(d.mean()),
-            diff_ci=list(paired_bootstrap(d)),
-            p_improvement=float(np.mean((d > 0) + 0.5 * (d == 0))),
-        )
+        out |= {"diff": r["delta_return"], "diff_ci": r["delta_ci"]}
+        out["p_improvement"] = r["p_improvement"]
     return out
 
 
@@ -321,7 +310,8 @@ def measure(
     if len(per) > 1:
         ret = np.array([[r["return"] for r in recs] for recs in per.values()])
         succ = np.array([[r["success"] for r in recs] for recs in per.values()], dtype=float)
-        d = ret - np.array([r["return"] for r in base])[None, :]
+        base_ret = np.array([r["return"] for r in base])[None, :]
+        d = ret - base_ret
         pooled = {
             "policy": f"pooled ({len(per)} seeds)",
             "success": float(succ.mean()),
@@ -330,7 +320,7 @@ def measure(
             "return": float(ret.mean()),
             "diff": float(d.mean()),
             "diff_ci": list(paired_bootstrap(d)),
-            "p_improvement": float(np.mean((d > 0) + 0.5 * (d == 0))),
+            "p_improvement": stats.probability_of_improvement(ret, base_ret),
         }
         rows.append(pooled)
         log(fmt(pooled) + f"  (seed success {pooled['success_min_max'][0]:.3f} .. "

@@ -205,6 +205,15 @@ def test_cli_end_to_end(tmp_path, capsys):
         lo, hi = pa["return_difference"]["ci"]
         assert lo <= np.mean(diff) + 1e-12 and np.mean(diff) <= hi + 1e-12
         assert pa["verdict"] == ("wins" if lo > 0 else "loses" if hi < 0 else "no difference")
+        ds = [
+            float(a["success"]) - float(b["success"])
+            for a, b in zip(
+                res["episodes"][p["label"]][0], res["episodes"]["best-constant"][0], strict=True
+            )
+        ]
+        sd = pa["success_difference"]
+        assert sd["value"] == pytest.approx(np.mean(ds))
+        assert sd["ci"][0] <= np.mean(ds) + 1e-12 and np.mean(ds) <= sd["ci"][1] + 1e-12
     assert "paired" not in res["policies"][0]
     assert files["csv"].read_text().count("\n") == 6
     assert files["ep"].read_text().count("\n") == 1 + 5 * 3
@@ -289,7 +298,7 @@ def test_learned_policy_over_seeds(tmp_path, monkeypatch):
     row = [r for r in (tmp_path / "t.md").read_text().splitlines() if r.startswith("| `ppo:")][0]
     cells = row.split(" | ")[1:]
     assert cells[0] == "2" and sum(c.endswith("*") for c in cells) == 3  # over the seeds
-    assert cells[-1].rstrip(" |") in ("wins", "loses", "no difference")
+    assert cells[-2] in ("wins", "loses", "no difference")  # then the Δ success
 
 
 # ------------------------------------------------------------------------------ bad input

@@ -265,3 +265,25 @@ def test_finding5_front_wind_stops_ud_within_a_factor_two_and_ld_twice_as_robust
     a backwind twice that."""
     assert not _completes_first_attempt("UD", -2 * UD_FRONT)
     assert _completes_first_attempt("LD", 2 * 2 * UD_FRONT)
+
+
+def test_finding5_launch_scan_script_agrees_with_the_experiment(tmp_path):
+    """scripts/finding5_launch_scan.py at finding 5's own launch gives the thresholds the
+    tests above bracket (LD 14, UD 11 m/s; neither the other way), and its summary counts the
+    pairing and the ratio from its rows."""
+    import importlib.util
+    import json
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "scripts" / "finding5_launch_scan.py"
+    spec = importlib.util.spec_from_file_location("finding5_launch_scan", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    out = tmp_path / "scan.json"
+    argv = ["--speeds", str(FINDING5_LAUNCH_SPEED), "--elevations", str(FINDING5_ELEVATION_DEG)]
+    assert mod.main([*argv, "--jobs", "1", "--json", str(out)]) == 0
+    (row,) = json.loads(out.read_text())["rows"]
+    assert (row["LD_back"], row["UD_front"]) == (14.0, 11.0)
+    assert row["LD_front"] is None and row["UD_back"] is None
+    s = mod.summarise([row, dict(row, UD_back=3.0), dict(row, LD_back=20.0, UD_front=8.0)])
+    assert s["with_the_notes_pairing"] == 2 and s["best_ratio"] == 2.5

@@ -87,6 +87,31 @@ def test_plan_replays_and_beats_its_fixed_gammas(k):
         assert rec["return"] >= fg["return"], (g, rec["return"], fg["return"])
 
 
+class RollGuard:
+    """A memoryless closed-loop rule that is no gamma rule: engaged while the roll stays under
+    0.12 pi and the mean hinge angle under 0.8 of the lock angle (sensors rows 7 and 0-1)."""
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        o = np.atleast_2d(observation)
+        a = (np.abs(o[:, 7]) < 0.12) & (o[:, :2].mean(axis=1) < 0.8)
+        return a.astype(np.int64), None
+
+
+@pytest.mark.parametrize("k", [1, 2])
+def test_plan_with_a_base_policy_replays_and_beats_it(k):
+    """One decision at launch (every = 1000) between "released from now on" and the base
+    policy: the plan follows the base between decisions, replays bit for bit, and is at least
+    the base's return, which the gamma rule alone does not reach on these scenarios."""
+    s = SCENARIOS[k]
+    planner = ClairvoyantPlanner(gammas=(0.0,), base_policies=[RollGuard()], every=1000)
+    rec = planner.plan(s)
+    total, info = _replay(s, rec["actions"])
+    assert total == rec["return"] and info["success"] == rec["success"]
+    (base,) = evaluate(RollGuard(), [s])
+    alone = ClairvoyantPlanner(gammas=(0.0,), every=1000).plan(s)
+    assert rec["return"] >= base["return"] > alone["return"], (rec, base, alone)
+
+
 def test_planner_refuses_bad_arguments():
     with pytest.raises(ValueError, match="every"):
         ClairvoyantPlanner(every=0)
@@ -96,6 +121,12 @@ def test_planner_refuses_bad_arguments():
         ClairvoyantPlanner(horizon_s=-1.0)
     with pytest.raises(ValueError, match="seed"):
         ClairvoyantPlanner().plan({"wind": [0.0, 0.0, 0.0]})
+    with pytest.raises(ValueError, match=r"base_policies\[0\] has no predict"):
+        ClairvoyantPlanner(base_policies=[object()])
+    recurrent = RollGuard()
+    recurrent.recurrent = True
+    with pytest.raises(ValueError, match=r"base_policies\[0\] is recurrent"):
+        ClairvoyantPlanner(base_policies=[recurrent])
 
 
 def test_headroom_command_end_to_end(tmp_path, capsys):
@@ -126,6 +157,41 @@ def test_headroom_command_end_to_end(tmp_path, capsys):
     assert f["oracle_failures"] == lost and 0 <= f["planner_saved"] <= lost
     assert f["ceiling_success_rate"] == (4 - lost + f["planner_saved"]) / 4
     assert "best constant" in capsys.readouterr().out
+
+
+def test_headroom_plan_bases(tmp_path, monkeypatch, capsys):
+    """``--plan-bases``: every training seed of a learned token becomes a base policy of the
+    planner (on the oracle's failures here); anything but a learned model is refused."""
+    import json
+
+    from agents.benchmark import headroom
+    from agents.policies import learned
+
+    for k in (0, 1):
+        (tmp_path / "runs" / f"seed{k}").mkdir(parents=True)
+    loaded = []
+
+    def fake_load(run_dir, algo=None, env_kwargs=None):
+        loaded.append((str(run_dir), algo))
+        return RollGuard()
+
+    monkeypatch.setattr(learned, "load_policy", fake_load)
+    out = tmp_path / "h.json"
+    rc = headroom.main(
+        ["--variants", "strong", "--episodes", "3", "--validation-episodes", "2",
+         "--plan-episodes", "0", "--plan-every", "40", "--plan-oracle-failures",
+         "--plan-bases", f"ppo:{tmp_path / 'runs' / 'seed*'}", "--json", str(out)]
+    )  # fmt: skip
+    assert rc == 0 and [a for _, a in loaded] == ["ppo", "ppo"]
+    (v,) = json.loads(out.read_text())["variants"]
+    f = v["planner_on_oracle_failures"]
+    assert f["plan_bases"] == 2 and len(f["saved_scenarios"]) == f["planner_saved"]
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as e:
+        headroom.main(["--plan-bases", "fixed:60"])
+    assert e.value.code == 2 and "--plan-bases: 'fixed:60' is not a learned model" in (
+        capsys.readouterr().err
+    )
 
 
 def test_release_kind_runs_a_policy_file(tmp_path):

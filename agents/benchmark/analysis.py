@@ -5,8 +5,10 @@ bootstrap CIs over episodes; the IQM of the return; for policies with several tr
 rliable's stratified bootstrap (runs resampled within each scenario) of the IQM / mean return
 and of the success rate.  Against the reference (the best constant gamma chosen on the
 validation set, ``best-constant``): the per-scenario return difference with its paired
-bootstrap interval (:func:`agents.stats.paired_difference_interval`), the probability of
-improvement, and the verdict (``wins`` only where the paired interval lies above 0).
+bootstrap interval (:func:`agents.stats.paired_difference_interval`), the same for success
+(the paired difference of the success rates: the scenarios both complete or both fail drop
+out, so it is far tighter than two Wilson intervals side by side), the probability of
+improvement, and the verdict (``wins`` only where the return's paired interval lies above 0).
 """
 
 from __future__ import annotations
@@ -54,13 +56,22 @@ def returns_matrix(runs) -> np.ndarray:
     return np.array([[r["return"] for r in run] for run in runs], dtype=float)
 
 
+def success_matrix(runs) -> np.ndarray:
+    return np.array([[float(r["success"]) for r in run] for run in runs])
+
+
 def paired_against(runs, reference_runs, boot: dict, backend: str) -> dict:
-    """Return difference (policy minus reference) per scenario, paired CI, P(improvement)."""
+    """Return and success differences (policy minus reference) per scenario with their paired
+    CIs, and P(improvement) of the return.  The verdict is the return's."""
     x, y = returns_matrix(runs), returns_matrix(reference_runs)
     diff, ci = stats.paired_difference_interval(x, y, **boot)
+    sdiff, sci = stats.paired_difference_interval(
+        success_matrix(runs), success_matrix(reference_runs), **boot
+    )
     poi, poi_ci = stats.probability_of_improvement_interval(x, y, backend=backend, **boot)
     return {
         "return_difference": {"value": diff, "ci": list(ci)},
+        "success_difference": {"value": sdiff, "ci": list(sci), "verdict": stats.verdict(sci)},
         "probability_of_improvement": {"value": poi, "ci": list(poi_ci)},
         "verdict": stats.verdict(ci),
     }
@@ -115,7 +126,7 @@ def analyze(
             entry["oracle_gamma_mean"] = float(np.mean([rec["gamma"] for rec in pooled]))
         if p.runs:  # training seeds (learned and release-option policies)
             scores = returns_matrix(runs)
-            success = np.array([[float(rec["success"]) for rec in run] for run in runs])
+            success = success_matrix(runs)
             entry["per_run"] = [summarize(run) for run in runs]
             seeds = {"runs": len(runs), "tasks": scores.shape[1], "backend": backend}
             for name, mat, agg in (

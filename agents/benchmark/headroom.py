@@ -2,7 +2,8 @@
 
     python -m agents.benchmark.headroom [--variants random,strong,gusty] [--episodes 300]
         [--validation-episodes 300] [--plan-episodes 100] [--plan-every 4]
-        [--plan-oracle-failures] [--policies release:FILE,... ppo:RUN_DIR ...]
+        [--plan-oracle-failures] [--plan-bases ppo:RUN_DIR ...]
+        [--policies release:FILE,... ppo:RUN_DIR ...]
         [--json results/headroom.json]
         [--markdown results/headroom.md]
 
@@ -15,10 +16,12 @@ scenarios of its test set:
 * **open-loop oracle**: the best gamma of the same grid per scenario (knows the scenario);
 * **clairvoyant planner** (:class:`~agents.policies.planner.ClairvoyantPlanner`), on the first
   ``--plan-episodes`` test scenarios, started from each scenario's oracle gamma, deciding every
-  ``--plan-every`` control steps: engage / release sequences, re-engagement included; the
-  ceiling of any policy (it knows the whole wind);
+  ``--plan-every`` control steps: engage / release sequences, re-engagement included (it knows
+  the whole wind); with ``--plan-bases`` the learned models given there (memoryless, every
+  training seed) are further base continuations of its rollout, so that it is at least each
+  of them; a lower bound on the ceiling of any policy;
 * with ``--plan-oracle-failures``, the planner on every test scenario the oracle fails: how
-  many a closed loop saves that no gamma saves (the ceiling's success rate);
+  many a closed loop saves that no gamma saves (a lower bound on the ceiling's success rate);
 * the policies of ``--policies`` (benchmark tokens, :mod:`agents.benchmark.specs`), each
   training seed run on the test scenarios.
 
@@ -38,12 +41,11 @@ import numpy as np
 
 from agents.benchmark.specs import BenchmarkError, parse_policies, prepare_learned
 from agents.cliutil import Parser, fail, sigterm_as_interrupt
-from agents.evaluation import summarize
+from agents.evaluation import comparison_row, summarize
 from agents.policies.oracle import constant_choice, gamma_sweep, oracle_records
 from agents.policies.planner import ClairvoyantPlanner
 from agents.scenarios import load_scenarios, validation_set_for
 from agents.scenarios.sets import FAMILIES
-from agents.stats import paired_difference_interval, verdict, wilson_interval
 from deploy_env import checks
 from deploy_env.envs.variants import VARIANTS
 from deploy_env.files import OutputPathError, atomic_write, check_output_path
@@ -52,24 +54,7 @@ PROG = "python -m agents.benchmark.headroom"
 VARIANT_OF = {"random": "WingDeploy", "strong": "WingDeployStrong", "gusty": "WingDeployGusty"}
 
 
-def row(label: str, records: list[dict], reference: list[dict] | None) -> dict:
-    """One table row: success [Wilson], mean return, paired difference against ``reference``."""
-    s = summarize(records)
-    n = len(records)
-    wins = int(sum(bool(r["success"]) for r in records))
-    out = {
-        "policy": label,
-        "episodes": n,
-        "success_rate": s["success_rate"],
-        "success_ci": list(wilson_interval(wins, n)),
-        "mean_return": s["return"],
-    }
-    if reference is not None:
-        x = np.array([r["return"] for r in records])
-        y = np.array([r["return"] for r in reference])
-        d, ci = paired_difference_interval(x, y)
-        out |= {"delta_return": d, "delta_ci": list(ci), "verdict": verdict(ci)}
-    return out
+row = comparison_row  # one table row (agents.evaluation.comparison_row)
 
 
 def variant_headroom(
@@ -81,6 +66,7 @@ def variant_headroom(
     policies: list,
     log=print,
     plan_failures: bool = False,
+    plan_bases: tuple = (),
 ) -> dict:
     """The headroom of one variant (see the module docstring)."""
     test_name = f"{family}-v{FAMILIES[family].version}"
@@ -105,7 +91,7 @@ def variant_headroom(
             rows.append(row(f"{spec.label} seed {k}" if len(recs) > 1 else spec.label, r, constant))
         log(f"{test_name}: {spec.label} done")
     plan_rows = []
-    planner = ClairvoyantPlanner(every=plan_every)
+    planner = ClairvoyantPlanner(every=plan_every, base_policies=plan_bases)
     if plan_episodes > 0:
         m = min(plan_episodes, len(test))
         t1 = time.perf_counter()
@@ -131,16 +117,18 @@ def variant_headroom(
     failures = None
     if plan_failures:  # the ceiling's success: can a closed loop save what no gamma saves?
         lost = [k for k, o in enumerate(oracle) if not o["success"]]
-        saved = sum(
-            bool(planner.plan(test[k], extra_gammas=[oracle[k]["gamma"]])["success"]) for k in lost
-        )
+        saved = [
+            k for k in lost if planner.plan(test[k], extra_gammas=[oracle[k]["gamma"]])["success"]
+        ]
         n_ok = sum(bool(o["success"]) for o in oracle)
         failures = {
             "oracle_failures": len(lost),
-            "planner_saved": int(saved),
-            "ceiling_success_rate": (n_ok + saved) / len(test),
+            "planner_saved": len(saved),
+            "saved_scenarios": saved,
+            "plan_bases": len(plan_bases),
+            "ceiling_success_rate": (n_ok + len(saved)) / len(test),
         }
-        log(f"{test_name}: planner saves {saved} of the oracle's {len(lost)} failures")
+        log(f"{test_name}: planner saves {len(saved)} of the oracle's {len(lost)} failures")
     return {
         "variant": VARIANTS[VARIANT_OF[family]].id,
         "winds": VARIANTS[VARIANT_OF[family]].text,
@@ -154,6 +142,21 @@ def variant_headroom(
         "planner_rows": plan_rows,
         "planner_on_oracle_failures": failures,
     }
+
+
+def load_plan_bases(tokens) -> tuple:
+    """The planner's learned base policies: every training seed of each ``ALGO:RUN_DIR``
+    token (memoryless models only; the planner refuses recurrent ones)."""
+    from agents.policies.learned import load_policy
+
+    bases = []
+    for spec in parse_policies(tokens) if tokens else []:
+        if spec.kind != "learned":
+            raise BenchmarkError(
+                f"--plan-bases: {spec.label!r} is not a learned model (ALGO:RUN_DIR)"
+            )
+        bases += [load_policy(r, spec.params["algo"], {}) for r in spec.runs]
+    return tuple(bases)
 
 
 def _fmt_row(r: dict) -> str:
@@ -192,9 +195,14 @@ def markdown(results: list[dict], command: str) -> str:
         if f:
             lines += [
                 "",
-                f"On the oracle's {f['oracle_failures']} failures the planner saves "
-                f"{f['planner_saved']}: the closed-loop ceiling of the success rate is at least "
-                f"{f['ceiling_success_rate']:.3f}.",
+                f"On the oracle's {f['oracle_failures']} failures the planner"
+                + (
+                    f" (with {f['plan_bases']} learned base policies)"
+                    if f.get("plan_bases")
+                    else ""
+                )
+                + f" saves {f['planner_saved']}: the closed-loop ceiling of the success rate is "
+                f"at least {f['ceiling_success_rate']:.3f}.",
             ]
         lines.append("")
     return "\n".join(lines)
@@ -216,6 +224,12 @@ def main(argv=None) -> int:
         action="store_true",
         help="also run the planner on every test scenario the oracle fails (the ceiling's success)",
     )
+    ap.add_argument(
+        "--plan-bases",
+        nargs="*",
+        default=[],
+        help="learned models (ALGO:RUN_DIR, globs) as further base policies of the planner",
+    )
     ap.add_argument("--policies", nargs="*", default=[])
     ap.add_argument("--json", default=None)
     ap.add_argument("--markdown", default=None)
@@ -232,10 +246,11 @@ def main(argv=None) -> int:
         checks.integer("--plan-episodes", args.plan_episodes, 0, 1000)
         checks.integer("--plan-every", args.plan_every, 1, 1000)
         policies = prepare_learned(parse_policies(args.policies), {}) if args.policies else []
+        plan_bases = load_plan_bases(args.plan_bases)
         for path in (args.json, args.markdown):
             if path is not None:
                 check_output_path(path)
-    except (ValueError, BenchmarkError, OutputPathError) as e:
+    except (ValueError, BenchmarkError, OutputPathError, FileNotFoundError) as e:
         raise fail(PROG, str(e)) from None
     command = "python -m agents.benchmark.headroom " + " ".join(
         sys.argv[1:] if argv is None else argv
@@ -252,6 +267,7 @@ def main(argv=None) -> int:
                     policies,
                     log=lambda m: print(m, file=sys.stderr, flush=True),
                     plan_failures=args.plan_oracle_failures,
+                    plan_bases=plan_bases,
                 )
                 for f in families
             ]

@@ -84,15 +84,16 @@ def markdown_table(results: dict) -> str:
             "  Δ return: the per-scenario return difference against `best-constant`, with its "
             "paired bootstrap CI (scenarios, and seeds, resampled); P(improvement): the "
             "probability that the policy's return beats `best-constant`'s on a scenario "
-            "(rliable's definition); a policy *wins* only where the Δ interval lies above 0."
+            "(rliable's definition); a policy *wins* only where the Δ interval lies above 0.  "
+            "Δ success: the per-scenario success difference, its paired bootstrap CI alike."
         )
     lines = [
         text,
         "",
         "| policy | runs | success rate | completion time (ms) | lock impulse (N m s) | "
         "transmission impulse (N m s) | peak roll (deg) | return | IQM return | "
-        "Δ return vs best constant | P(improvement) | verdict |",
-        "|---|---:|---|---|---|---|---|---|---|---|---|---|",
+        "Δ return vs best constant | P(improvement) | verdict | Δ success vs best constant |",
+        "|---|---:|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for p in results["policies"]:
         m = p["metrics"]
@@ -106,8 +107,10 @@ def markdown_table(results: dict) -> str:
             poi_ci = poi["ci"] if poi["ci"][0] != poi["ci"][1] else None
             poi_text = _fmt(poi["value"], poi_ci, 2)
             verdict = paired["verdict"]
+            ds = paired["success_difference"]
+            sdiff_text = _fmt(ds["value"], ds["ci"], 4, sign=True)
         else:
-            diff_text = poi_text = "-"
+            diff_text = poi_text = sdiff_text = "-"
             verdict = "reference" if p["kind"] == "best-constant" else "-"
         if seeds:
             success = _fmt(seeds["success_mean"]["value"], seeds["success_mean"]["ci"], 3) + "*"
@@ -133,6 +136,7 @@ def markdown_table(results: dict) -> str:
             diff_text,
             poi_text,
             verdict,
+            sdiff_text,
         ]
         lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines) + "\n"
@@ -148,6 +152,7 @@ def summary_csv(results: dict) -> str:
     head += ["return_iqm", "return_iqm_lo", "return_iqm_hi", "reference"]
     head += ["return_difference", "return_difference_lo", "return_difference_hi"]
     head += ["poi", "poi_lo", "poi_hi", "verdict"]
+    head += ["success_difference", "success_difference_lo", "success_difference_hi"]
     w.writerow(head)
     for p in results["policies"]:
         m = p["metrics"]
@@ -161,8 +166,10 @@ def summary_csv(results: dict) -> str:
         if pa:
             d, poi = pa["return_difference"], pa["probability_of_improvement"]
             row += [pa["over"], d["value"], *d["ci"], poi["value"], *poi["ci"], pa["verdict"]]
+            ds = pa["success_difference"]
+            row += [ds["value"], *ds["ci"]]
         else:
-            row += [""] * 8
+            row += [""] * 11
         w.writerow(["" if v is None else v for v in row])
     return buf.getvalue()
 

@@ -1,4 +1,4 @@
-"""A clairvoyant closed-loop planner: the ceiling of any transmission policy on a scenario.
+"""A clairvoyant closed-loop planner: a lower bound on the ceiling of any transmission policy.
 
 It knows the scenario (the whole wind, gusts and turbulence included) and searches sequences
 of engage / release actions, re-engagement included, by *rollout* (Bertsekas, "Rollout
@@ -10,16 +10,25 @@ best branch.  The base continuations are the note's rule from the current state 
 gamma of ``gammas``: engaged while the mean hinge angle is below gamma, then released for good
 (the latch of :class:`~agents.policies.fixed_gamma.FixedGamma`); gamma = 0 is "released from
 now on", gamma = ``NEVER`` "engaged from now on".  A branch that starts released and then
-follows a gamma above the current angle re-engages the transmission.
+follows a gamma above the current angle re-engages the transmission.  ``base_policies`` adds
+memoryless closed-loop continuations (anything with SB3's ``predict``, e.g. trained PPO
+models): rollout improves on every base it is given (Bertsekas' cost improvement).
 
 Guarantees (tested): every branch is simulated exactly, so the planner's return is at least
 that of the best first-instant branch, which includes FixedGamma(gamma) for every gamma of the
 grid and of ``extra_gammas`` (pass the open-loop oracle's gamma to have the planner at least
-as good as the oracle); and the return never falls from one decision to the next, since the
-branch followed so far (with its latch) is always among the candidates.
+as good as the oracle) and every base policy run from the launch; and the return never falls
+from one decision to the next, since the branch followed so far (with its latch) is always
+among the candidates.
 
-Cost: per decision 2 x (len(gammas) + extras) + 1 branches run to the end, side by side in one
-batch; with the default 13 gammas and a decision every 2 steps, about 1-3 s a scenario.
+It is a *lower bound* on the ceiling of any policy, not the ceiling: the search is a rollout
+over these continuations, not an exhaustive one.  On the first 1000 scenarios of random-v2
+the gamma rules alone saved 4 of the open-loop oracle's 28 failures, whereas ten PPO seeds
+between them complete 987 of the 1000 (README, "10 training seeds").
+
+Cost: per decision 2 x (len(gammas) + extras + len(base_policies)) + 1 branches run to the
+end, side by side in one batch; with the default 13 gammas and a decision every 2 steps, about
+1-3 s a scenario.
 """
 
 from __future__ import annotations
@@ -43,9 +52,10 @@ class ClairvoyantPlanner:
     """Rollout planner over engage / release sequences (see the module docstring).
 
     ``gammas``: the base continuations' release angles (deg; ``NEVER`` allowed);
-    ``every``: decide every ``every`` control steps (between decisions it follows the chosen
-    branch's rule); ``horizon_s``: no new decisions after this time (s; the chosen rule is then
-    followed to the end).
+    ``base_policies``: memoryless policies (SB3's ``predict``, called with ``state=None``) as
+    further continuations; ``every``: decide every ``every`` control steps (between decisions
+    it follows the chosen branch's rule); ``horizon_s``: no new decisions after this time (s;
+    the chosen rule is then followed to the end).
     """
 
     def __init__(
@@ -53,10 +63,20 @@ class ClairvoyantPlanner:
         env_kwargs: dict | None = None,
         *,
         gammas: Sequence[float] = DEFAULT_GAMMAS,
+        base_policies: Sequence = (),
         every: int = 2,
         horizon_s: float | None = None,
     ):
         self.cfg = make_config(**(env_kwargs or {}))
+        self.base_policies = tuple(base_policies)
+        for j, pol in enumerate(self.base_policies):
+            if not callable(getattr(pol, "predict", None)):
+                raise ValueError(f"base_policies[{j}] has no predict method: {pol!r}")
+            if getattr(pol, "recurrent", False):
+                raise ValueError(
+                    f"base_policies[{j}] is recurrent; the planner's branches carry no policy "
+                    "state, so only memoryless policies are allowed"
+                )
         g = [NEVER if float(x) >= NEVER else check_gamma(x) for x in gammas]
         if not g:
             raise ValueError("gammas must hold at least one release angle")
@@ -78,14 +98,19 @@ class ClairvoyantPlanner:
             raise ValueError("the scenario has no 'seed'")
         opts = validate_options(scenario_options(scenario), cfg)
         gam = np.array(self.gammas + tuple(check_gamma(x) for x in extra_gammas))
-        nb = 2 * gam.size + 1  # branches: (action now, gamma) pairs and the incumbent
+        nbase = gam.size + len(self.base_policies)
+        nb = 2 * nbase + 1  # branches: (action now, continuation) pairs and the incumbent
         batch = DeploymentBatch(cfg, 1 + nb)
         batch.reset_one(0, np.random.default_rng(int(scenario["seed"])), opts)
         max_steps = cfg.max_steps + 10
-        first = np.concatenate([np.zeros(gam.size, np.int64), np.ones(gam.size, np.int64)])
-        branch_gamma = np.concatenate([gam, gam])
-        # the incumbent rule: (gamma, latched); initially the best FixedGamma is found at t = 0
-        inc_gamma, inc_latched = NEVER, False
+        first = np.repeat(np.array([0, 1], np.int64), nbase)
+        # continuation of each (action now, continuation) branch: a gamma rule (policy -1) or
+        # base policy j (its gamma NEVER, unused)
+        pol = np.concatenate([np.full(gam.size, -1), np.arange(len(self.base_policies))])
+        gpad = np.concatenate([gam, np.full(len(self.base_policies), NEVER)])
+        branches = (first, np.concatenate([gpad, gpad]), np.concatenate([pol, pol]))
+        # the incumbent continuation: (gamma, latched, policy); initially the best branch at t = 0
+        inc = (NEVER, False, -1)
         obs = batch.observe()
         total, actions, release = 0.0, [], -1.0
         step = 0
@@ -93,13 +118,9 @@ class ClairvoyantPlanner:
         while not done:
             decide = step % self.every == 0 and batch.T[0] < self.horizon_s - 1e-12
             if decide:
-                a, inc_gamma, inc_latched = self._choose(
-                    batch, obs, first, branch_gamma, inc_gamma, inc_latched, max_steps
-                )
-            else:  # follow the chosen branch's rule
-                mean = mean_hinge_deg(obs[:1])[0]
-                inc_latched = inc_latched or bool(gamma_reached(mean, inc_gamma))
-                a = 0 if inc_latched else 1
+                a, inc = self._choose(batch, obs, branches, inc, max_steps)
+            else:  # follow the chosen branch's continuation
+                a, inc = self._follow(obs[:1], inc)
             if release < 0.0 and batch.MODE[0, MODE_ENGAGED] != 0 and a == 0:
                 release = float(np.degrees(batch.X[0, STATE.Q9 : STATE.Q9 + 2].mean()))
             act = np.zeros(1 + nb, np.int64)
@@ -130,21 +151,42 @@ class ClairvoyantPlanner:
         }
 
     # ------------------------------------------------------------------ one decision
-    @staticmethod
-    def _choose(batch, obs, first, branch_gamma, inc_gamma, inc_latched, max_steps):
+    def _follow(self, obs, inc):
+        """The incumbent continuation's action on deployment 0's observation, and the
+        incumbent with its latch updated."""
+        gamma, latched, j = inc
+        if j >= 0:
+            return int(np.asarray(self.base_policies[j].predict(obs)[0]).reshape(-1)[0]), inc
+        latched = latched or bool(gamma_reached(mean_hinge_deg(obs)[0], gamma))
+        return (0 if latched else 1), (gamma, latched, j)
+
+    def _continue(self, o, g, latched, pol):
+        """The branches' actions from their continuations: the latch rule of their gamma, or
+        their base policy (on its rows of ``o``)."""
+        act = np.where(latched, 0, 1).astype(np.int64)
+        for j, policy in enumerate(self.base_policies):
+            rows = np.flatnonzero(pol == j)
+            if rows.size:
+                act[rows] = np.asarray(policy.predict(o[rows])[0]).reshape(-1)
+        return act
+
+    def _choose(self, batch, obs, branches, inc, max_steps):
         """Run every branch from deployment 0's state to the end; return the best branch's
-        action now and its rule from the next step on (gamma, latched).  Branch order (the
-        tie-break: the first best): the incumbent, then (released now, gamma) and (engaged
-        now, gamma)."""
+        action now and its continuation from the next step on (gamma, latched, policy).
+        Branch order (the tie-break: the first best): the incumbent, then (released now,
+        continuation) and (engaged now, continuation)."""
+        first, branch_gamma, branch_pol = branches
         nb = batch.n - 1
         slots = np.arange(1, 1 + nb)
         batch.copy_slot(0, slots)
         mean0 = mean_hinge_deg(obs[:1])[0]
-        # branch 0 (slot 1): the incumbent rule with its latch; then the (first, gamma) pairs
-        g = np.concatenate([[inc_gamma], branch_gamma])
+        # branch 0 (slot 1): the incumbent with its latch; then the (first, continuation) pairs
+        g = np.concatenate([[inc[0]], branch_gamma])
+        pol = np.concatenate([[inc[2]], branch_pol])
         latched = np.zeros(nb, bool)
-        latched[0] = inc_latched or gamma_reached(mean0, inc_gamma)
-        a0 = np.concatenate([[0 if latched[0] else 1], first])
+        latched[0] = inc[1] or gamma_reached(mean0, inc[0])
+        a_inc = self._follow(obs[:1], inc)[0]
+        a0 = np.concatenate([[a_inc], first])
         # a branch that starts released latches a gamma already passed (it never re-engages
         # toward an angle below it) and follows its gamma otherwise
         latched[1:] = gamma_reached(mean0, g[1:])
@@ -159,11 +201,12 @@ class ClairvoyantPlanner:
         while live.any():
             if not firstly:
                 latched |= gamma_reached(mean_hinge_deg(o[1:]), g)
-                act[1:] = np.where(latched, 0, 1)
+                act[1:] = self._continue(o[1:], g, latched, pol)
             firstly = False
             o, r, term, _, _ = batch.step(act, live)
             ret[live] += r[live]
             live &= ~term & (batch.steps < max_steps)
         best = int(np.argmax(ret[1:]))  # the first maximum: the incumbent wins ties
-        # the rule from the next step on: the branch's gamma and its latch at the decision
-        return int(a0[best]), float(g[best]), bool(latched_now[best])
+        # the continuation from the next step on: the branch's gamma, its latch at the
+        # decision, its policy
+        return int(a0[best]), (float(g[best]), bool(latched_now[best]), int(pol[best]))

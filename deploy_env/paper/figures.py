@@ -61,6 +61,7 @@ __all__ = [
     "sidewind_scan",
     "largest_completing_sidewind",
     "interior_maximum",
+    "parse_set",
     "main",
 ]
 
@@ -804,7 +805,7 @@ def _markdown(n: dict) -> str:
 
 
 # --------------------------------------------------------------------------------- CLI
-def _parse_set(items) -> dict:
+def parse_set(items) -> dict:
     """``--set name=value`` items as AircraftParams fields (ValueError naming a bad one)."""
     fields = sorted(f.name for f in dataclasses.fields(AircraftParams))
     out = {}
@@ -844,7 +845,7 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="coarser grids (a smoke run)")
     args = ap.parse_args(argv)
     try:
-        params = AircraftParams(**_parse_set(args.set))
+        params = AircraftParams(**parse_set(args.set))
     except ValueError as e:
         ap.error(str(e))
     numbers = run_study(params, Path(args.out), jobs=args.jobs, quick=args.quick)
