@@ -289,5 +289,8 @@ def test_final_comparison_table(tmp_path, capsys):
     ref = saved["table"][2]
     assert row["paired"]["return_difference"] == pytest.approx(row["return"] - ref["return"])
     assert row["paired"]["verdict"] in ("wins", "loses", "no difference")
+    sd = row["paired"]["success_difference"]
+    assert sd == pytest.approx(row["success_rate"] - ref["success_rate"])
+    assert row["paired"]["success_ci95"][0] <= sd <= row["paired"]["success_ci95"][1]
     printed = capsys.readouterr().out
     assert "success [95% CI]" in printed and "Δ return vs best constant" in printed

@@ -395,7 +395,9 @@ def report(result: dict, args) -> None:
             print(
                 f"{r['policy']} vs {pa['over']}: return {pa['return_difference']:+.4f} "
                 f"[{lo_:+.4f}, {hi_:+.4f}] (paired, 95 %), P(improvement) "
-                f"{pa['probability_of_improvement']:.2f}: {pa['verdict']}"
+                f"{pa['probability_of_improvement']:.2f}: {pa['verdict']}; success "
+                f"{pa['success_difference']:+.3f} [{pa['success_ci95'][0]:+.3f}, "
+                f"{pa['success_ci95'][1]:+.3f}] (paired)"
             )
 
 

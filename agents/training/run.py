@@ -279,18 +279,23 @@ def final_comparison(args, env_kwargs: dict) -> tuple[list[dict], dict]:
     )
     rows[-1]["mean_gamma_deg"] = float(np.mean([r["gamma"] for r in recs]))
     ref_ret = np.array([r["return"] for r in ref])
+    ref_succ = np.array([float(r["success"]) for r in ref])
     for row in rows:
         if row["kind"] != "learned":
             continue
         x = np.array([r["return"] for r in recs_by[row["policy"]]])
         diff, ci = stats.paired_difference_interval(x, ref_ret)
         poi = stats.probability_of_improvement(x[None, :], ref_ret[None, :])
+        succ = np.array([float(r["success"]) for r in recs_by[row["policy"]]])
+        sdiff, sci = stats.paired_difference_interval(succ, ref_succ)
         row["paired"] = {
             "over": f"best constant {g:g}",
             "return_difference": diff,
             "ci95": list(ci),
             "probability_of_improvement": poi,
             "verdict": stats.verdict(ci),
+            "success_difference": sdiff,
+            "success_ci95": list(sci),
         }
     return rows, {k: v for k, v in choice.items() if k not in ("grid", "returns")}
 
