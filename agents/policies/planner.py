@@ -24,7 +24,8 @@ among the candidates.
 It is a *lower bound* on the ceiling of any policy, not the ceiling: the search is a rollout
 over these continuations, not an exhaustive one.  On the first 1000 scenarios of random-v2
 the gamma rules alone saved 4 of the open-loop oracle's 28 failures, whereas ten PPO seeds
-between them complete 987 of the 1000 (README, "10 training seeds").
+between them complete 987 of the 1000; with those ten models as base policies it saves 15
+(987 in all; README, "10 training seeds").
 
 Cost: per decision 2 x (len(gammas) + extras + len(base_policies)) + 1 branches run to the
 end, side by side in one batch; with the default 13 gammas and a decision every 2 steps, about
