@@ -257,7 +257,8 @@ def test_finding5_backwind_stops_ld_and_front_wind_stops_ud():
     strict=True,
     reason=(
         "out of reach (docs/findings.md, finding 5): first attempt, UD is first stopped by an "
-        "11 m/s front wind (note 5, so not <= 10) and LD by a 14 m/s backwind, not >= 2 x 10"
+        "11 m/s front wind (note 5, so not <= 10) and LD by a 14 m/s backwind, not >= 2 x 10; "
+        "over 110 launch speeds and elevations (scripts/finding5_launch_scan.py) LD/UD <= 1.37"
     ),
 )
 def test_finding5_front_wind_stops_ud_within_a_factor_two_and_ld_twice_as_robust():

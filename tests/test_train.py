@@ -206,6 +206,40 @@ def test_resume_refuses_changed_settings(trained, capsys):
     assert "--n-envs" in capsys.readouterr().err
 
 
+def test_variant_trains_validates_and_evaluates_on_its_winds(tmp_path, capsys, monkeypatch):
+    """--variant gusty: the training envs get the variant's winds, validation and the held-out
+    comparison its scenarios (validation-gusty-v2's seeds, the evaluation seeds), config.json
+    its id; a resumed run keeps its variant."""
+    from agents.scenarios import load_scenarios
+    from agents.training import run as run_mod
+    from deploy_env.envs.variants import VARIANTS
+
+    seen = {}
+    real_train_env = run_mod.make_train_env
+
+    def spy(n_envs, hp, env_kwargs, vecnorm_path=None):
+        seen["train"] = env_kwargs
+        return real_train_env(n_envs, hp, env_kwargs, vecnorm_path)
+
+    monkeypatch.setattr(run_mod, "make_train_env", spy)
+    out = tmp_path / "gusty"
+    argv = ["--variant", "gusty", "--timesteps", "512", "--out", str(out), *FAST]
+    train_main([a for a in argv if a != "--no-final-eval"] + ["--eval-episodes", "2"])
+    assert seen["train"]["wind"]["gust"] and seen["train"]["wind"]["turbulence"]
+    cfg = json.loads((out / "config.json").read_text())
+    assert cfg["env_id"] == VARIANTS["WingDeployGusty"].id and cfg["args"]["variant"] == "gusty"
+    assert cfg["train_env_kwargs"] == json.loads(json.dumps(seen["train"]))
+    assert cfg["seeds"]["validation_scenarios"][0] == SEED_RANGES["validation-gusty-v2"][0]
+    assert run_mod.validation_scenarios(4, "gusty") == load_scenarios("validation-gusty-v2")[:4]
+    held_out = run_mod.evaluation_scenarios(2, "gusty")
+    assert [s["seed"] for s in held_out] == [SEED_RANGES["evaluation"][0] + k for k in (0, 1)]
+    assert all(s["gust"] is not None for s in held_out)
+    assert "held-out evaluation on deploy_env/WingDeployGusty-v2" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        train_main(["--resume", "--out", str(out), "--variant", "strong"])
+    assert "--variant 'strong' differs from the run's 'gusty'" in capsys.readouterr().err
+
+
 def test_corrupt_and_missing_model_files(trained, tmp_path):
     out, _ = trained
     with pytest.raises(FileNotFoundError, match="model file .*nothere.*not found"):

@@ -51,7 +51,6 @@ from deploy_env.envs.variants import VARIANTS
 from deploy_env.files import OutputPathError, atomic_write, check_output_path
 
 PROG = "python -m agents.benchmark.headroom"
-VARIANT_OF = {"random": "WingDeploy", "strong": "WingDeployStrong", "gusty": "WingDeployGusty"}
 
 
 row = comparison_row  # one table row (agents.evaluation.comparison_row)
@@ -130,8 +129,8 @@ def variant_headroom(
         }
         log(f"{test_name}: planner saves {len(saved)} of the oracle's {len(lost)} failures")
     return {
-        "variant": VARIANTS[VARIANT_OF[family]].id,
-        "winds": VARIANTS[VARIANT_OF[family]].text,
+        "variant": VARIANTS[FAMILIES[family].variant].id,
+        "winds": VARIANTS[FAMILIES[family].variant].text,
         "test_set": test_name,
         "validation_set": val_name,
         "best_constant_deg": choice["gamma_deg"],
@@ -237,8 +236,8 @@ def main(argv=None) -> int:
     try:
         families = [f.strip() for f in args.variants.split(",") if f.strip()]
         for f in families:
-            if f not in VARIANT_OF:
-                raise ValueError(f"--variants: unknown variant {f!r}; known {list(VARIANT_OF)}")
+            if f not in FAMILIES:
+                raise ValueError(f"--variants: unknown variant {f!r}; known {list(FAMILIES)}")
         if not families:
             raise ValueError("--variants: give at least one of random, strong, gusty")
         checks.integer("--episodes", args.episodes, 1, 1000)

@@ -111,19 +111,23 @@ def sampled_scenarios(distribution: WindDistribution, seed_range: str, count: in
 
 @dataclass(frozen=True)
 class Family:
-    """A wind distribution shipped as a test set and a validation set."""
+    """A registered task variant's winds, shipped as a test set and a validation set."""
 
-    distribution: Callable[[], WindDistribution]
-    text: str
-    version: int = 1
+    variant: str  # its key in deploy_env.envs.variants.VARIANTS
+    version: int = 2
+
+    def distribution(self) -> WindDistribution:
+        return VARIANTS[self.variant].wind
+
+    @property
+    def text(self) -> str:
+        return VARIANTS[self.variant].text
 
 
 FAMILIES = {
-    "random": Family(lambda: VARIANTS["WingDeploy"].wind, VARIANTS["WingDeploy"].text, 2),
-    "strong": Family(
-        lambda: VARIANTS["WingDeployStrong"].wind, VARIANTS["WingDeployStrong"].text, 2
-    ),
-    "gusty": Family(lambda: VARIANTS["WingDeployGusty"].wind, VARIANTS["WingDeployGusty"].text, 2),
+    "random": Family("WingDeploy"),
+    "strong": Family("WingDeployStrong"),
+    "gusty": Family("WingDeployGusty"),
 }
 SWEEP_VERSION = 1
 

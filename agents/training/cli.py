@@ -1,13 +1,16 @@
 """``train.py``'s command line: flags, their checks, ``--resume`` / ``--overwrite``, and main.
 
-    python train.py [--algo ppo] [--timesteps N] [--seed S] [--n-envs N] [--eval-episodes N]
-                    [--val-episodes N] [--out DIR] [--resume | --overwrite]
+    python train.py [--algo ppo] [--variant random|strong|gusty] [--timesteps N] [--seed S]
+                    [--n-envs N] [--eval-episodes N] [--val-episodes N] [--out DIR]
+                    [--resume | --overwrite]
                     [--hyperparams KEY:VALUE ...] [--extra-gammas 0,30,45,60,70,90,120]
 
 With no arguments: PPO with ``agents/hyperparams/ppo.yml`` (its ``n_timesteps`` and
 ``n_envs``), seed 0, into ``runs/ppo``; then the final comparison on 200 held-out scenarios
 against the best constant gamma chosen on the 200 validation scenarios
-(:mod:`agents.training.run`).
+(:mod:`agents.training.run`).  ``--variant`` trains on another registered variant's winds
+(unless the YAML's ``env_kwargs`` set ``wind``; the same hyperparameters) and validates and
+evaluates on its winds: ``validation-<variant>-v2``'s seeds, and the ``evaluation`` seeds.
 
 Outputs in ``--out``: ``model.zip`` + ``vecnormalize.pkl`` (final), ``best/`` (best
 validation mean return), ``checkpoints/`` (periodic, atomic), ``progress.csv``, ``config.json``
@@ -32,11 +35,20 @@ from pathlib import Path
 
 from agents.cliutil import CLIError, Parser, check_env_kwargs, sigterm_as_interrupt
 from agents.policies.fixed_gamma import check_gamma
-from agents.policies.learned import ALGOS, ALIASES, ENV_ID, canonical_algo
+from agents.policies.learned import ALGOS, ALIASES, canonical_algo
 from agents.scenarios.seeds import MAX_TRAIN_SEED, SEED_RANGES
+from agents.scenarios.sets import FAMILIES
 from agents.training.checkpoint import json_text
 from agents.training.hyperparams import check_hyperparams, load_hyperparams
-from agents.training.run import final_comparison, format_table, seed_record, train, versions
+from agents.training.run import (
+    final_comparison,
+    format_table,
+    seed_record,
+    train,
+    train_env_kwargs,
+    variant_of,
+    versions,
+)
 from deploy_env import checks
 from deploy_env.files import OutputPathError, atomic_write, check_output_path
 
@@ -136,11 +148,18 @@ def build_parser() -> argparse.ArgumentParser:
     lim = LIMITS
     p = Parser(
         prog="train.py",
-        description="Train an SB3 agent on deploy_env/WingDeploy-v2 and compare it with the "
+        description="Train an SB3 agent on deploy_env/WingDeploy-v2 (or --variant) and compare it with the "
         "best constant gamma (chosen on the validation scenarios) and the oracle on held-out "
         "scenarios.",
     )
     p.add_argument("--algo", type=_algo, default=None, help=f"one of {list(ALGOS)} (ppo)")
+    p.add_argument(
+        "--variant",
+        choices=sorted(FAMILIES),
+        default=None,
+        help="the task variant trained, validated and evaluated on: random = WingDeploy-v2 "
+        "(default), strong = WingDeployStrong-v2, gusty = WingDeployGusty-v2",
+    )
     p.add_argument(
         "--timesteps",
         type=_int_in("--timesteps", *lim["timesteps"]),
@@ -228,8 +247,9 @@ DEFAULTS = {
     "val_episodes": DEFAULT_VAL_EPISODES,
     "oracle_step": 1.0,
     "threads": 1,
+    "variant": "random",
 }
-RUN_DEFINING = ("algo", "seed", "n_envs", "conf_file", "hyperparams")
+RUN_DEFINING = ("algo", "variant", "seed", "n_envs", "conf_file", "hyperparams")
 # what --resume takes from the run's config.json unless given again (not the output flags)
 RESTORED = RUN_DEFINING + (
     "timesteps",
@@ -282,14 +302,17 @@ def resolve_args(argv=None) -> tuple[argparse.Namespace, dict, set]:
             mine = getattr(args, key)
             mine = [list(x) for x in mine] if key == "hyperparams" else mine
             mine = str(mine) if key == "conf_file" else mine
-            if mine != saved.get(key):
+            theirs = saved.get(key, DEFAULTS.get(key)) if key == "variant" else saved.get(key)
+            if mine != theirs:
                 parser.error(
                     f"--resume: --{key.replace('_', '-')} {mine!r} differs from the run's "
-                    f"{saved.get(key)!r} in {cfg_path}; a resumed run keeps its settings"
+                    f"{theirs!r} in {cfg_path}; a resumed run keeps its settings"
                 )
         for key in RESTORED:
             if key not in explicit and key in saved:
                 setattr(args, key, saved[key])
+        if args.variant is None and "variant" not in saved:
+            args.variant = DEFAULTS["variant"]  # a run from before --variant
         args.out = out
         if args.conf_file is not None:
             args.conf_file = Path(args.conf_file)
@@ -361,9 +384,9 @@ def args_record(args: argparse.Namespace) -> dict:
 
 def make_config(args, hp) -> dict:
     config = {
-        "env_id": ENV_ID,
+        "env_id": variant_of(args.variant).id,
         "env_kwargs": {},
-        "train_env_kwargs": dict(hp.get("env_kwargs") or {}),
+        "train_env_kwargs": train_env_kwargs(hp, args.variant),
         "args": args_record(args),
         "hyperparameters": hp,
         "seeds": seed_record(args),
@@ -383,9 +406,10 @@ def report(result: dict, args) -> None:
     rows = result["table"]
     lo = SEED_RANGES["evaluation"][0]
     print(
-        f"\nheld-out evaluation: {args.eval_episodes} scenarios (seeds {lo} + k); best constant "
-        f"gamma {result['best_constant']['gamma_deg']:g} deg chosen on {args.val_episodes} "
-        "validation scenarios (1-deg grid 0..120, ties: the smaller gamma)"
+        f"\nheld-out evaluation on {variant_of(args.variant).id}: {args.eval_episodes} scenarios "
+        f"(seeds {lo} + k); best constant gamma {result['best_constant']['gamma_deg']:g} deg "
+        f"chosen on {args.val_episodes} validation scenarios (1-deg grid 0..120, ties: the "
+        "smaller gamma)"
     )
     print(format_table(rows))
     for r in rows:

@@ -42,7 +42,7 @@ from agents.policies.learned import (
 )
 from agents.policies.oracle import best_constant, evaluate_oracle
 from agents.scenarios.seeds import SEED_RANGES, check_training_seed
-from agents.scenarios.sets import sampled_scenarios
+from agents.scenarios.sets import FAMILIES, sampled_scenarios
 from agents.training.callbacks import Run, make_callback, make_logger
 from agents.training.checkpoint import (
     check_vecnormalize,
@@ -54,24 +54,43 @@ from agents.training.checkpoint import (
 )
 from agents.training.hyperparams import make_model, normalize_kwargs
 
-VALIDATION_RANGE = "validation-random-v2"
+VALIDATION_RANGE = "validation-random-v2"  # the default variant's; validation_range(variant)
 EVALUATION_RANGE = "evaluation"
 RUN_FILES = ("results.json", "checkpoints", "best", "progress.csv", "tb", MODEL_FILE, VECNORM_FILE)
 
 
 # ------------------------------------------------------------------------------ scenarios
-def validation_scenarios(n: int) -> list[dict]:
-    """The first n scenarios of ``validation-random-v2`` (default wind distribution)."""
-    from deploy_env.wind.distribution import WindDistribution
+def variant_of(family: str):
+    """The registered variant (deploy_env.envs.variants) of a scenario family."""
+    from deploy_env.envs.variants import VARIANTS
 
-    return sampled_scenarios(WindDistribution(), VALIDATION_RANGE, n)
+    return VARIANTS[FAMILIES[family].variant]
 
 
-def evaluation_scenarios(n: int) -> list[dict]:
-    """The first n held-out scenarios (default wind distribution, ``evaluation`` seeds)."""
-    from deploy_env.wind.distribution import WindDistribution
+def validation_range(family: str = "random") -> str:
+    return f"validation-{family}-v{FAMILIES[family].version}"
 
-    return sampled_scenarios(WindDistribution(), EVALUATION_RANGE, n)
+
+def validation_scenarios(n: int, family: str = "random") -> list[dict]:
+    """The first n scenarios of the variant's validation set (``validation-random-v2`` by
+    default): model selection and the best constant's choice."""
+    return sampled_scenarios(FAMILIES[family].distribution(), validation_range(family), n)
+
+
+def evaluation_scenarios(n: int, family: str = "random") -> list[dict]:
+    """The first n held-out scenarios: the variant's winds on the ``evaluation`` seeds."""
+    return sampled_scenarios(FAMILIES[family].distribution(), EVALUATION_RANGE, n)
+
+
+def train_env_kwargs(hp: dict, family: str = "random") -> dict:
+    """The training environments' kwargs: the YAML's ``env_kwargs``; a variant other than the
+    default also trains on its own winds unless the YAML sets ``wind``."""
+    import dataclasses
+
+    kw = dict(hp.get("env_kwargs") or {})
+    if family != "random" and "wind" not in kw:
+        kw["wind"] = dataclasses.asdict(FAMILIES[family].distribution())
+    return kw
 
 
 def seed_record(args) -> dict:
@@ -81,7 +100,7 @@ def seed_record(args) -> dict:
 
     return {
         "training_envs": [args.seed, args.seed + args.n_envs - 1],
-        "validation_scenarios": span(VALIDATION_RANGE, args.val_episodes),
+        "validation_scenarios": span(validation_range(args.variant), args.val_episodes),
         "evaluation_scenarios": span(EVALUATION_RANGE, args.eval_episodes),
         "ranges": {k: list(v) for k, v in SEED_RANGES.items()},
     }
@@ -176,8 +195,8 @@ def train(args, hp, config: dict, on_validate=None) -> dict:
     import torch
 
     torch.set_num_threads(args.threads)
-    env_kwargs: dict = {}  # the task evaluated: the default WingDeploy-v2
-    train_env_kwargs: dict = dict(hp.get("env_kwargs") or {})
+    env_kwargs: dict = {}  # the task evaluated (the scenarios carry the variant's winds)
+    train_kwargs = train_env_kwargs(hp, args.variant)
     for s in (args.seed, args.seed + args.n_envs - 1):
         check_training_seed(s)
     out: Path = args.out
@@ -186,7 +205,7 @@ def train(args, hp, config: dict, on_validate=None) -> dict:
         resume_dir, state = resume
         vn_path = resume_dir / VECNORM_FILE
         base_env, venv = make_train_env(
-            args.n_envs, hp, train_env_kwargs, vn_path if vn_path.is_file() else None
+            args.n_envs, hp, train_kwargs, vn_path if vn_path.is_file() else None
         )
         model = load_model(resume_dir / MODEL_FILE, args.algo, env=venv)
         if args.algo in OFF_POLICY and (resume_dir / "replay_buffer.pkl").is_file():
@@ -204,10 +223,10 @@ def train(args, hp, config: dict, on_validate=None) -> dict:
         print(f"resuming {out} from {resume_dir.name} (num_timesteps {model.num_timesteps})")
     else:
         state = None
-        base_env, venv = make_train_env(args.n_envs, hp, train_env_kwargs)
+        base_env, venv = make_train_env(args.n_envs, hp, train_kwargs)
         model = make_model(args.algo, venv, hp, seed=args.seed)
         resume_step = None
-    val = validation_scenarios(args.val_episodes)
+    val = validation_scenarios(args.val_episodes, args.variant)
     run = Run(args, hp, base_env, venv, env_kwargs, val, state, on_validate)
     model.set_logger(
         make_logger(out, max(1, args.timesteps // 20), resume_step, args.quiet or False)
@@ -250,10 +269,10 @@ def summary_row(name: str, records: list[dict], seconds: float, kind: str) -> di
 
 def final_comparison(args, env_kwargs: dict) -> tuple[list[dict], dict]:
     """The rows of the final table and the best constant's choice (on the validation set)."""
-    scenarios = evaluation_scenarios(args.eval_episodes)
+    scenarios = evaluation_scenarios(args.eval_episodes, args.variant)
     rows, recs_by = [], {}
     t0 = time.perf_counter()
-    choice = best_constant(validation_scenarios(args.val_episodes), env_kwargs)
+    choice = best_constant(validation_scenarios(args.val_episodes, args.variant), env_kwargs)
     choice_seconds = time.perf_counter() - t0
     learned = [(args.algo, args.out)]
     if (args.out / "best" / MODEL_FILE).is_file():  # and the best on the validation set
