@@ -159,7 +159,8 @@ def comparison_row(label: str, records: Sequence[dict], reference=None, **boot) 
     [Wilson 95 %], mean return and, against
     ``reference`` (records of the same scenarios), the paired per-scenario return difference
     [paired bootstrap, :func:`agents.stats.paired_difference_interval`; ``boot`` its options],
-    the verdict and the probability of improvement."""
+    the verdict, the probability of improvement, and the paired success difference with its
+    interval alike."""
     from agents import stats
 
     x = np.array([r["return"] for r in records], dtype=float)
@@ -177,6 +178,10 @@ def comparison_row(label: str, records: Sequence[dict], reference=None, **boot) 
         poi = stats.probability_of_improvement(x[None, :], y[None, :])
         out |= {"delta_return": d, "delta_ci": list(ci), "verdict": stats.verdict(ci)}
         out["p_improvement"] = poi
+        sx = np.array([float(r["success"]) for r in records])
+        sy = np.array([float(r["success"]) for r in reference])
+        ds, dsci = stats.paired_difference_interval(sx, sy, **boot)
+        out |= {"delta_success": ds, "delta_success_ci": list(dsci)}
     return out
 
 

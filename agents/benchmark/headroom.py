@@ -44,16 +44,12 @@ from agents.cliutil import Parser, fail, sigterm_as_interrupt
 from agents.evaluation import comparison_row, summarize
 from agents.policies.oracle import constant_choice, gamma_sweep, oracle_records
 from agents.policies.planner import ClairvoyantPlanner
-from agents.scenarios import load_scenarios, validation_set_for
-from agents.scenarios.sets import FAMILIES
+from agents.scenarios import load_scenarios
+from agents.scenarios.sets import FAMILIES, family_set_name
 from deploy_env import checks
-from deploy_env.envs.variants import VARIANTS
 from deploy_env.files import OutputPathError, atomic_write, check_output_path
 
 PROG = "python -m agents.benchmark.headroom"
-
-
-row = comparison_row  # one table row (agents.evaluation.comparison_row)
 
 
 def variant_headroom(
@@ -68,8 +64,8 @@ def variant_headroom(
     plan_bases: tuple = (),
 ) -> dict:
     """The headroom of one variant (see the module docstring)."""
-    test_name = f"{family}-v{FAMILIES[family].version}"
-    val_name = validation_set_for(test_name)
+    test_name = family_set_name(family)
+    val_name = family_set_name(family, True)
     test = load_scenarios(test_name)[:episodes]
     val = load_scenarios(val_name)[:validation_episodes]
     t0 = time.perf_counter()
@@ -83,11 +79,18 @@ def variant_headroom(
         f"{test_name}: best constant {choice['gamma_deg']:g} deg, sweeps {time.perf_counter() - t0:.0f} s"
     )
     label = f"best constant ({choice['gamma_deg']:g} deg, on {val_name})"
-    rows = [row(label, constant, None), row("open-loop oracle (1 deg)", oracle, constant)]
+    rows = [
+        comparison_row(label, constant, None),
+        comparison_row("open-loop oracle (1 deg)", oracle, constant),
+    ]
     for spec in policies:
         recs = [spec.impl.run(w, test, spec.env_kwargs, 64) for w in spec.worker_specs()]
         for k, r in enumerate(recs):
-            rows.append(row(f"{spec.label} seed {k}" if len(recs) > 1 else spec.label, r, constant))
+            rows.append(
+                comparison_row(
+                    f"{spec.label} seed {k}" if len(recs) > 1 else spec.label, r, constant
+                )
+            )
         log(f"{test_name}: {spec.label} done")
     plan_rows = []
     planner = ClairvoyantPlanner(every=plan_every, base_policies=plan_bases)
@@ -101,9 +104,11 @@ def variant_headroom(
         log(f"{test_name}: planner on {m} scenarios, {time.perf_counter() - t1:.0f} s")
         c_m, o_m = constant[:m], oracle[:m]
         plan_rows = [
-            row(f"best constant (first {m})", c_m, None),
-            row(f"open-loop oracle (first {m})", o_m, c_m),
-            row(f"clairvoyant planner (first {m}, every {plan_every} steps)", plans, c_m),
+            comparison_row(f"best constant (first {m})", c_m, None),
+            comparison_row(f"open-loop oracle (first {m})", o_m, c_m),
+            comparison_row(
+                f"clairvoyant planner (first {m}, every {plan_every} steps)", plans, c_m
+            ),
         ]
         gain = np.array([p["return"] - o["return"] for p, o in zip(plans, o_m, strict=True)])
         plan_rows[-1] |= {
@@ -129,8 +134,8 @@ def variant_headroom(
         }
         log(f"{test_name}: planner saves {len(saved)} of the oracle's {len(lost)} failures")
     return {
-        "variant": VARIANTS[FAMILIES[family].variant].id,
-        "winds": VARIANTS[FAMILIES[family].variant].text,
+        "variant": FAMILIES[family].spec.id,
+        "winds": FAMILIES[family].text,
         "test_set": test_name,
         "validation_set": val_name,
         "best_constant_deg": choice["gamma_deg"],

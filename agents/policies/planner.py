@@ -184,9 +184,9 @@ class ClairvoyantPlanner:
         # branch 0 (slot 1): the incumbent with its latch; then the (first, continuation) pairs
         g = np.concatenate([[inc[0]], branch_gamma])
         pol = np.concatenate([[inc[2]], branch_pol])
+        a_inc, inc_now = self._follow(obs[:1], inc)
         latched = np.zeros(nb, bool)
-        latched[0] = inc[1] or gamma_reached(mean0, inc[0])
-        a_inc = self._follow(obs[:1], inc)[0]
+        latched[0] = inc_now[1]
         a0 = np.concatenate([[a_inc], first])
         # a branch that starts released latches a gamma already passed (it never re-engages
         # toward an angle below it) and follows its gamma otherwise

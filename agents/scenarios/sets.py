@@ -116,12 +116,17 @@ class Family:
     variant: str  # its key in deploy_env.envs.variants.VARIANTS
     version: int = 2
 
+    @property
+    def spec(self):
+        """The registered variant (:class:`deploy_env.envs.variants.Variant`): id, winds, text."""
+        return VARIANTS[self.variant]
+
     def distribution(self) -> WindDistribution:
-        return VARIANTS[self.variant].wind
+        return self.spec.wind
 
     @property
     def text(self) -> str:
-        return VARIANTS[self.variant].text
+        return self.spec.text
 
 
 FAMILIES = {
@@ -132,9 +137,15 @@ FAMILIES = {
 SWEEP_VERSION = 1
 
 
+def family_set_name(family: str, validation: bool = False) -> str:
+    """The name of a family's test set (``random-v2``) or validation set
+    (``validation-random-v2``)."""
+    return f"{'validation-' if validation else ''}{family}-v{FAMILIES[family].version}"
+
+
 def _family_set(family: str, validation: bool) -> ScenarioSet:
     f = FAMILIES[family]
-    name = f"{'validation-' if validation else ''}{family}-v{f.version}"
+    name = family_set_name(family, validation)
     role = "validation set (choose here)" if validation else "test set (report here)"
     scen = sampled_scenarios(f.distribution(), name, SET_SIZE)
     text = f"{SET_SIZE} scenarios, {role}: {f.text}; seeds {seed_base(name)} + k"
@@ -158,8 +169,8 @@ def _sidewind_sweep() -> ScenarioSet:
 
 GENERATORS: dict[str, Callable[[], ScenarioSet]] = {"sidewind-sweep": _sidewind_sweep}
 VALIDATION_FOR: dict[str, str] = {"sidewind-sweep": "validation-random-v2"}
-for _fam, _f in FAMILIES.items():
-    _test, _val = f"{_fam}-v{_f.version}", f"validation-{_fam}-v{_f.version}"
+for _fam in FAMILIES:
+    _test, _val = family_set_name(_fam), family_set_name(_fam, True)
     GENERATORS[_test] = lambda fam=_fam: _family_set(fam, False)
     GENERATORS[_val] = lambda fam=_fam: _family_set(fam, True)
     VALIDATION_FOR[_test] = _val

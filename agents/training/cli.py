@@ -46,7 +46,6 @@ from agents.training.run import (
     seed_record,
     train,
     train_env_kwargs,
-    variant_of,
     versions,
 )
 from deploy_env import checks
@@ -302,7 +301,7 @@ def resolve_args(argv=None) -> tuple[argparse.Namespace, dict, set]:
             mine = getattr(args, key)
             mine = [list(x) for x in mine] if key == "hyperparams" else mine
             mine = str(mine) if key == "conf_file" else mine
-            theirs = saved.get(key, DEFAULTS.get(key)) if key == "variant" else saved.get(key)
+            theirs = saved.get(key, DEFAULTS.get(key))  # a key a run predates: its default
             if mine != theirs:
                 parser.error(
                     f"--resume: --{key.replace('_', '-')} {mine!r} differs from the run's "
@@ -311,8 +310,6 @@ def resolve_args(argv=None) -> tuple[argparse.Namespace, dict, set]:
         for key in RESTORED:
             if key not in explicit and key in saved:
                 setattr(args, key, saved[key])
-        if args.variant is None and "variant" not in saved:
-            args.variant = DEFAULTS["variant"]  # a run from before --variant
         args.out = out
         if args.conf_file is not None:
             args.conf_file = Path(args.conf_file)
@@ -384,7 +381,7 @@ def args_record(args: argparse.Namespace) -> dict:
 
 def make_config(args, hp) -> dict:
     config = {
-        "env_id": variant_of(args.variant).id,
+        "env_id": FAMILIES[args.variant].spec.id,
         "env_kwargs": {},
         "train_env_kwargs": train_env_kwargs(hp, args.variant),
         "args": args_record(args),
@@ -406,7 +403,7 @@ def report(result: dict, args) -> None:
     rows = result["table"]
     lo = SEED_RANGES["evaluation"][0]
     print(
-        f"\nheld-out evaluation on {variant_of(args.variant).id}: {args.eval_episodes} scenarios "
+        f"\nheld-out evaluation on {FAMILIES[args.variant].spec.id}: {args.eval_episodes} scenarios "
         f"(seeds {lo} + k); best constant gamma {result['best_constant']['gamma_deg']:g} deg "
         f"chosen on {args.val_episodes} validation scenarios (1-deg grid 0..120, ties: the "
         "smaller gamma)"

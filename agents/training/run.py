@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from agents import stats
-from agents.evaluation import evaluate, summarize
+from agents.evaluation import comparison_row, evaluate, summarize
 from agents.policies.fixed_gamma import FixedGamma
 from agents.policies.learned import (
     MODEL_FILE,
@@ -42,7 +42,7 @@ from agents.policies.learned import (
 )
 from agents.policies.oracle import best_constant, evaluate_oracle
 from agents.scenarios.seeds import SEED_RANGES, check_training_seed
-from agents.scenarios.sets import FAMILIES, sampled_scenarios
+from agents.scenarios.sets import FAMILIES, family_set_name, sampled_scenarios
 from agents.training.callbacks import Run, make_callback, make_logger
 from agents.training.checkpoint import (
     check_vecnormalize,
@@ -54,27 +54,16 @@ from agents.training.checkpoint import (
 )
 from agents.training.hyperparams import make_model, normalize_kwargs
 
-VALIDATION_RANGE = "validation-random-v2"  # the default variant's; validation_range(variant)
+VALIDATION_RANGE = family_set_name("random", True)  # the default variant's validation seeds
 EVALUATION_RANGE = "evaluation"
 RUN_FILES = ("results.json", "checkpoints", "best", "progress.csv", "tb", MODEL_FILE, VECNORM_FILE)
 
 
 # ------------------------------------------------------------------------------ scenarios
-def variant_of(family: str):
-    """The registered variant (deploy_env.envs.variants) of a scenario family."""
-    from deploy_env.envs.variants import VARIANTS
-
-    return VARIANTS[FAMILIES[family].variant]
-
-
-def validation_range(family: str = "random") -> str:
-    return f"validation-{family}-v{FAMILIES[family].version}"
-
-
 def validation_scenarios(n: int, family: str = "random") -> list[dict]:
     """The first n scenarios of the variant's validation set (``validation-random-v2`` by
     default): model selection and the best constant's choice."""
-    return sampled_scenarios(FAMILIES[family].distribution(), validation_range(family), n)
+    return sampled_scenarios(FAMILIES[family].distribution(), family_set_name(family, True), n)
 
 
 def evaluation_scenarios(n: int, family: str = "random") -> list[dict]:
@@ -100,7 +89,7 @@ def seed_record(args) -> dict:
 
     return {
         "training_envs": [args.seed, args.seed + args.n_envs - 1],
-        "validation_scenarios": span(validation_range(args.variant), args.val_episodes),
+        "validation_scenarios": span(family_set_name(args.variant, True), args.val_episodes),
         "evaluation_scenarios": span(EVALUATION_RANGE, args.eval_episodes),
         "ranges": {k: list(v) for k, v in SEED_RANGES.items()},
     }
@@ -297,24 +286,18 @@ def final_comparison(args, env_kwargs: dict) -> tuple[list[dict], dict]:
         summary_row(f"oracle:{args.oracle_step:g}deg", recs, time.perf_counter() - t0, "oracle")
     )
     rows[-1]["mean_gamma_deg"] = float(np.mean([r["gamma"] for r in recs]))
-    ref_ret = np.array([r["return"] for r in ref])
-    ref_succ = np.array([float(r["success"]) for r in ref])
     for row in rows:
         if row["kind"] != "learned":
             continue
-        x = np.array([r["return"] for r in recs_by[row["policy"]]])
-        diff, ci = stats.paired_difference_interval(x, ref_ret)
-        poi = stats.probability_of_improvement(x[None, :], ref_ret[None, :])
-        succ = np.array([float(r["success"]) for r in recs_by[row["policy"]]])
-        sdiff, sci = stats.paired_difference_interval(succ, ref_succ)
+        c = comparison_row(row["policy"], recs_by[row["policy"]], ref)
         row["paired"] = {
             "over": f"best constant {g:g}",
-            "return_difference": diff,
-            "ci95": list(ci),
-            "probability_of_improvement": poi,
-            "verdict": stats.verdict(ci),
-            "success_difference": sdiff,
-            "success_ci95": list(sci),
+            "return_difference": c["delta_return"],
+            "ci95": c["delta_ci"],
+            "probability_of_improvement": c["p_improvement"],
+            "verdict": c["verdict"],
+            "success_difference": c["delta_success"],
+            "success_ci95": c["delta_success_ci"],
         }
     return rows, {k: v for k, v in choice.items() if k not in ("grid", "returns")}
 
