@@ -240,6 +240,41 @@ def test_variant_trains_validates_and_evaluates_on_its_winds(tmp_path, capsys, m
     assert "--variant 'strong' differs from the run's 'gusty'" in capsys.readouterr().err
 
 
+def test_yaml_observation_is_the_evaluated_one_and_the_reward_trains_only(tmp_path, capsys):
+    """env_kwargs: the observation set (the model's input) also applies to the validation and
+    the final comparison; a reward weight shapes the training only (the task scored stays the
+    variant's).  Before, an avionics model was validated on the sensors set and failed."""
+    import yaml
+
+    from agents.benchmark.specs import observation_by_dim
+    from agents.training.hyperparams import HYPERPARAMS_DIR
+
+    hp = yaml.safe_load((HYPERPARAMS_DIR / "ppo.yml").read_text())
+    key = next(iter(hp))
+    hp[key]["env_kwargs"] = {"observation": "avionics", "reward_weights": {"failure_penalty": 30}}
+    conf = tmp_path / "ppo_avionics.yml"
+    conf.write_text(yaml.safe_dump(hp))
+    out = tmp_path / "avionics"
+    argv = ["--conf-file", str(conf), "--timesteps", "512", "--out", str(out), *FAST]
+    argv.remove("--no-final-eval")
+    res = train_main([*argv, "--eval-episodes", "2", "--oracle-step", "60"])
+    cfg = json.loads((out / "config.json").read_text())
+    assert cfg["env_kwargs"] == {"observation": "avionics"}
+    assert cfg["train_env_kwargs"]["reward_weights"] == {"failure_penalty": 30}
+    for d in (out, out / "best"):
+        assert observation_by_dim()[load_policy(d).observation_shape[0]] == "avionics"
+    # the constant and the oracle are scored with the task's own reward: the same records
+    # as a comparison with the default reward weights
+    from agents.evaluation import evaluate
+    from agents.policies.fixed_gamma import FixedGamma
+    from agents.training.run import evaluation_scenarios
+
+    g = res["best_constant"]["gamma_deg"]
+    ref = evaluate(FixedGamma(g), evaluation_scenarios(2), {"observation": "avionics"})
+    row = next(r for r in res["table"] if r["kind"] == "reference")
+    assert row["return"] == pytest.approx(np.mean([r["return"] for r in ref]), abs=1e-12)
+
+
 def test_corrupt_and_missing_model_files(trained, tmp_path):
     out, _ = trained
     with pytest.raises(FileNotFoundError, match="model file .*nothere.*not found"):

@@ -11,6 +11,8 @@ against the best constant gamma chosen on the 200 validation scenarios
 (:mod:`agents.training.run`).  ``--variant`` trains on another registered variant's winds
 (unless the YAML's ``env_kwargs`` set ``wind``; the same hyperparameters) and validates and
 evaluates on its winds: ``validation-<variant>-v2``'s seeds, and the ``evaluation`` seeds.
+The YAML's ``env_kwargs`` shape the training environments; their ``observation`` (the set the
+model reads) is also the validation's and the final comparison's, nothing else of them is.
 
 Outputs in ``--out``: ``model.zip`` + ``vecnormalize.pkl`` (final), ``best/`` (best
 validation mean return), ``checkpoints/`` (periodic, atomic), ``progress.csv``, ``config.json``
@@ -41,6 +43,7 @@ from agents.scenarios.sets import FAMILIES
 from agents.training.checkpoint import json_text
 from agents.training.hyperparams import check_hyperparams, load_hyperparams
 from agents.training.run import (
+    eval_env_kwargs,
     final_comparison,
     format_table,
     seed_record,
@@ -382,7 +385,7 @@ def args_record(args: argparse.Namespace) -> dict:
 def make_config(args, hp) -> dict:
     config = {
         "env_id": FAMILIES[args.variant].spec.id,
-        "env_kwargs": {},
+        "env_kwargs": eval_env_kwargs(hp),
         "train_env_kwargs": train_env_kwargs(hp, args.variant),
         "args": args_record(args),
         "hyperparameters": hp,
@@ -445,7 +448,9 @@ def main(argv=None, on_validate=None) -> dict:
         try:
             if not args.no_final_eval:
                 t1 = time.perf_counter()
-                result["table"], result["best_constant"] = final_comparison(args, {})
+                result["table"], result["best_constant"] = final_comparison(
+                    args, eval_env_kwargs(hp)
+                )
                 result["comparison_seconds"] = time.perf_counter() - t1
                 report(result, args)
             result["total_seconds"] = time.perf_counter() - t0

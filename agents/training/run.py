@@ -1,8 +1,11 @@
 """One training run and its final comparison (``train.py`` is a few lines over this).
 
 Training runs on :class:`~deploy_env.envs.sb3.WingDeploySB3VecEnv` (the default task: LD,
-rigid wings; the YAML's ``env_kwargs``, RL Zoo's key, apply to the training environments
-only: ppo.yml widens their wind distribution) wrapped in ``VecMonitor`` and ``VecNormalize``.
+rigid wings; the YAML's ``env_kwargs``, RL Zoo's key, apply to the training environments,
+and of them ``observation`` (the observation set, which fixes the model's input) also to the
+validation and the final comparison: :func:`eval_env_kwargs`; the wind, the reward weights and
+the rest shape the training only, and the task scored stays the variant's) wrapped in
+``VecMonitor`` and ``VecNormalize``.
 Sub-environment i is seeded ``seed + i``; its episodes continue that random stream, so every
 training episode draws from the ``training`` seed range (:mod:`agents.scenarios.seeds`).
 
@@ -80,6 +83,17 @@ def train_env_kwargs(hp: dict, family: str = "random") -> dict:
     if family != "random" and "wind" not in kw:
         kw["wind"] = dataclasses.asdict(FAMILIES[family].distribution())
     return kw
+
+
+EVALUATED_KEYS = ("observation",)  # env_kwargs that define the policy's input, not the training
+
+
+def eval_env_kwargs(hp: dict) -> dict:
+    """The kwargs of the task a run is validated and compared on: of the YAML's ``env_kwargs``
+    only those in ``EVALUATED_KEYS`` (a model trained on the ``avionics`` set is scored on
+    it); the winds come from the scenarios, the reward and the rest are the task's own."""
+    kw = hp.get("env_kwargs") or {}
+    return {k: kw[k] for k in EVALUATED_KEYS if k in kw}
 
 
 def seed_record(args) -> dict:
@@ -184,7 +198,7 @@ def train(args, hp, config: dict, on_validate=None) -> dict:
     import torch
 
     torch.set_num_threads(args.threads)
-    env_kwargs: dict = {}  # the task evaluated (the scenarios carry the variant's winds)
+    env_kwargs = eval_env_kwargs(hp)  # the task evaluated (the scenarios carry the winds)
     train_kwargs = train_env_kwargs(hp, args.variant)
     for s in (args.seed, args.seed + args.n_envs - 1):
         check_training_seed(s)
