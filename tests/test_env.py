@@ -495,6 +495,33 @@ def test_sidewind_from_the_other_side_mirrors_the_deployment(env):
     assert a[4][-1]["t_B"] == pytest.approx(b[4][-1]["t_C"], abs=1e-9)
 
 
+@pytest.mark.parametrize("observation", ["sensors", "avionics", "privileged"])
+def test_mirror_image_of_the_observation_is_the_mirrored_deployments(observation):
+    """observation.mirror_image maps every entry of every set (B <-> C, the a2 components,
+    roll, sideslip, torque) onto the observation of the deployment in the mirrored sidewind,
+    along a policy that engages and releases (the transmission's torque is nonzero)."""
+    from deploy_env.envs.observation import mirror_image
+
+    e = WingDeployEnv(observation=observation, sensor_noise=False)
+    index, sign = mirror_image(observation)
+    assert np.array_equal(index[index], np.arange(index.size))  # an involution
+
+    def engage_then_release(k):
+        return int(k < 30)
+
+    wind = [-4.0, 14.0, 1.0]
+    a = run_episode(e, seed=3, options={"wind": wind}, policy=engage_then_release)
+    b = run_episode(
+        e, seed=3, options={"wind": [wind[0], -wind[1], wind[2]]}, policy=engage_then_release
+    )
+    oa, ob = np.array(a[0]), np.array(b[0])
+    assert oa.shape == ob.shape and np.abs(oa[:, 0] - oa[:, 1]).max() > 0.05
+    np.testing.assert_allclose(oa[:, index] * sign, ob, atol=2e-5)
+    moving = np.abs(oa).max(axis=0) > 1e-3  # entries that do not stay at 0 (the check bites)
+    flipped = sign < 0
+    assert (moving & flipped).sum() >= (3 if observation == "sensors" else 5)
+
+
 def test_roll_limit_failure():
     e = gym.make(ENV_ID, roll_limit_deg=2.0)
     obs, rewards, terms, truncs, infos = run_episode(

@@ -45,7 +45,8 @@ def load_hyperparams(algo: str, path: str | os.PathLike | None = None) -> dict:
 
 def normalize_kwargs(hyperparams: dict) -> dict | None:
     """VecNormalize arguments from RL Zoo's ``normalize`` entry (bool, dict or its string);
-    None if normalization is off.  ``norm_reward`` defaults to False here."""
+    None if normalization is off.  ``norm_reward`` defaults to False here.  One key of our
+    own: ``mirror`` (True: :class:`agents.policies.mirror.MirrorVecNormalize`)."""
     value = hyperparams.get("normalize", True)
     if isinstance(value, str):
         import ast
@@ -78,7 +79,10 @@ def _policy_kwargs(value):
     if isinstance(value, str):
         import torch.nn as nn
 
-        return eval(value, {"__builtins__": {}}, {"dict": dict, "nn": nn})  # RL Zoo syntax
+        from agents.policies.mirror import MirrorInvariant
+
+        names = {"dict": dict, "nn": nn, "MirrorInvariant": MirrorInvariant}
+        return eval(value, {"__builtins__": {}}, names)  # RL Zoo syntax
     return dict(value or {})
 
 
@@ -197,4 +201,24 @@ def check_hyperparams(algo: str, hp: dict, source: str = "hyperparameters") -> d
             ) from None
         if key == "policy_kwargs" and not isinstance(built.get("policy_kwargs"), dict):
             raise ValueError(f"{source} policy_kwargs must be a dict, got {hp[key]!r}")
+    _check_mirror(hp, source)
     return hp
+
+
+def _check_mirror(hp: dict, source: str) -> None:
+    """normalize's ``mirror`` is a flag, and a MirrorInvariant policy on normalized
+    observations needs it (plain VecNormalize statistics would break the invariance)."""
+    from agents.policies.mirror import MirrorInvariant
+    from deploy_env import checks
+
+    nk = normalize_kwargs(hp)
+    mirror = False
+    if nk is not None and "mirror" in nk:
+        mirror = checks.flag(f"{source} normalize 'mirror'", nk["mirror"])
+    pk = algo_kwargs({"policy_kwargs": hp.get("policy_kwargs")}).get("policy_kwargs") or {}
+    if pk.get("features_extractor_class") is MirrorInvariant and nk is not None and not mirror:
+        raise ValueError(
+            f"{source}: features_extractor_class=MirrorInvariant on normalized observations "
+            "needs normalize's 'mirror': True (mirror-symmetric statistics), got "
+            f"{hp.get('normalize')!r}"
+        )

@@ -118,11 +118,14 @@ def make_train_env(n_envs: int, hp: dict, env_kwargs: dict, vecnorm_path: Path |
     base = WingDeploySB3VecEnv(num_envs=n_envs, **env_kwargs)
     venv = VecMonitor(base)
     nk = normalize_kwargs(hp)
-    if vecnorm_path is not None:
+    if vecnorm_path is not None:  # its class (VecNormalize or MirrorVecNormalize) is saved
         venv = VecNormalize.load(str(vecnorm_path), venv)
         venv.training = True
     elif nk is not None:
-        venv = VecNormalize(venv, **nk)
+        from agents.policies.mirror import MirrorVecNormalize
+
+        cls = MirrorVecNormalize if nk.pop("mirror", False) else VecNormalize
+        venv = cls(venv, **nk)
     return base, venv
 
 

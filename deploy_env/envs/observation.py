@@ -47,6 +47,8 @@ __all__ = [
     "OBS_PRIVILEGED",
     "observation_names",
     "observation_set_of_size",
+    "MIRROR_SIGN_CHANGES",
+    "mirror_image",
     "observation_markdown",
     "observe_one",
 ]
@@ -193,6 +195,29 @@ def observation_names(observation: str) -> tuple[str, ...]:
             f"observation must be one of {list(OBSERVATION_SETS)}, got {observation!r}"
         )
     return tuple(r[0] for r in OBSERVATION_SETS[observation])
+
+
+# The mirror image of a deployment in the a1-a3 plane (y -> -y: a sidewind from the other
+# side; the aircraft and the launch are symmetric, tests/test_physics.py checks the states):
+# wings B and C exchange their entries, and these change sign: the roll and the a1, a3
+# components of the body rate (p, r: an axial vector's), every a2 / east component (the wind,
+# the airspeed, the specific force), the sideslip, the quaternion's x and z, and the
+# transmission's torque on hinge B (which becomes its torque on hinge C, -T).
+MIRROR_SIGN_CHANGES = frozenset(
+    ("roll_rate", "yaw_rate", "roll", "wind_east", "airspeed_a2", "quat_x", "quat_z")
+    + ("beta", "transmission_torque", "accel_a2")
+)
+
+
+def mirror_image(observation: str) -> tuple[np.ndarray, np.ndarray]:
+    """``(index, sign)`` with ``obs[..., index] * sign`` the observation of the mirror-image
+    deployment (B and C exchanged, :data:`MIRROR_SIGN_CHANGES` negated); an involution."""
+    names = observation_names(observation)
+    where = {n: i for i, n in enumerate(names)}
+    other = {"_B": "_C", "_C": "_B"}
+    index = [where[n[:-2] + other[n[-2:]]] if n[-2:] in other else i for i, n in enumerate(names)]
+    sign = [-1.0 if n in MIRROR_SIGN_CHANGES else 1.0 for n in names]
+    return np.array(index, dtype=np.int64), np.array(sign, dtype=np.float32)
 
 
 def observation_set_of_size(n) -> str:
