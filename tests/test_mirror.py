@@ -18,10 +18,15 @@ from agents.evaluation import evaluate
 from agents.policies.learned import load_policy
 from agents.policies.mirror import MirrorInvariant, MirrorVecNormalize, mirror_map_of
 from agents.training import main as train_main
-from agents.training.hyperparams import HYPERPARAMS_DIR, check_hyperparams, load_hyperparams
+from agents.training.hyperparams import (
+    HYPERPARAMS_DIR,
+    check_hyperparams,
+    check_mirror_invariance,
+    load_hyperparams,
+)
 from deploy_env.envs.observation import OBSERVATION_SETS
 
-CONF = HYPERPARAMS_DIR / "ppo_mirror.yml"
+CONF = HYPERPARAMS_DIR / "ppo.yml"  # train.py's default agent is mirror-invariant
 
 
 def box(n):
@@ -80,13 +85,14 @@ def test_bad_arguments_are_refused():
         with pytest.raises(ValueError, match="features_dim must be an integer >= 1"):
             MirrorInvariant(box(13), features_dim=bad)
     hp = load_hyperparams("ppo", CONF)
-    check_hyperparams("ppo", hp, "ppo_mirror.yml")  # the shipped file passes
+    check_hyperparams("ppo", hp, "ppo.yml")  # the shipped file passes
+    check_mirror_invariance(hp, "ppo.yml")
     plain = dict(hp, normalize="{'norm_obs': True, 'norm_reward': False}")
-    with pytest.raises(ValueError, match="needs normalize's 'mirror': True"):
-        check_hyperparams("ppo", plain, "x.yml")
-    with pytest.raises(ValueError, match="normalize 'mirror'"):
+    with pytest.raises(ValueError, match="x.yml: .*needs normalize's 'mirror': True"):
+        check_mirror_invariance(plain, "x.yml")
+    with pytest.raises(ValueError, match="x.yml normalize 'mirror' must be"):
         check_hyperparams("ppo", dict(hp, normalize="{'mirror': 'yes'}"), "x.yml")
-    check_hyperparams("ppo", dict(hp, normalize=False), "x.yml")  # unnormalized: exact anyway
+    check_mirror_invariance(dict(hp, normalize=False), "x.yml")  # unnormalized: exact anyway
 
 
 @pytest.fixture(scope="module")
@@ -130,3 +136,13 @@ def test_trained_model_acts_alike_in_mirrored_winds(mirror_run):
         assert ra["return"] == pytest.approx(rb["return"], abs=1e-9)
     cfg = json.loads((mirror_run / "config.json").read_text())
     assert "MirrorInvariant" in cfg["hyperparameters"]["policy_kwargs"]
+
+
+def test_train_py_refuses_a_mirror_policy_on_plain_statistics(tmp_path, capsys):
+    argv = ["--out", str(tmp_path / "x"), "--timesteps", "512", "--no-final-eval"]
+    argv += ["--hyperparams", "normalize:{'norm_obs': True, 'norm_reward': False}"]
+    with pytest.raises(SystemExit) as err:
+        train_main(argv)
+    assert err.value.code == 2
+    assert "needs normalize's 'mirror': True" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()

@@ -1,4 +1,18 @@
-# PPO for deploy_env/WingDeploy-v2 (RL Zoo format), the default agent of train.py.
+# PPO for deploy_env/WingDeploy-v2 (RL Zoo format), the default agent of train.py: the Optuna
+# study's values (below) on a mirror-invariant network (agents/policies/mirror.py).
+#
+# Mirror invariance (2026-12-15): the deployment in a sidewind from the other side is the exact
+# mirror image (B and C exchanged), so the first hidden layer is MirrorInvariant (64 wide, then
+# SB3's 64 layer: the depth and width of the study's [64, 64]) and the normalization statistics
+# are mirror-symmetric ('mirror': True); the policy is invariant bit for bit.  10 seeds of
+# train.py each (runs/v2x_mirror, runs/v2), best/ models on the first 1000 random-v2 scenarios
+# (README, "10 training seeds"): success 0.980 [0.979, 0.981] (seeds 0.963-0.983) against
+# 0.975 [0.974, 0.977] with the plain [64, 64] network (agents/hyperparams/ppo_plain.yml, the
+# previous defaults), return 4.450 against 4.356; paired mirror - plain +0.095 [-0.020, +0.205]
+# in return, +0.0043 [-0.0011, +0.0095] in success (scenarios and seeds resampled: not
+# separable, the one weak seed 5 at 0.963 widening it); against the best constant (104 deg,
+# 0.966) the mirror's success interval lies above the constant's Wilson interval [0.953,
+# 0.976], the plain one's does not.  Same cost (151 s per run).
 #
 # Tuned by an Optuna study on WingDeploy-v2 (scripts/tune.py, 2026-12-15):
 #   python scripts/tune.py --algo ppo --trials 20 --total-trials 20 --timesteps 300000
@@ -31,13 +45,13 @@
 # * n_envs 32: WingDeploySB3VecEnv steps 5.1k/s at 8 envs, 7.9k/s at 16, 8.7k/s at 32 (its
 #   serial numba loop); numba's parallel loop (``parallel=True``, opt-in) was slower on the
 #   2 shared cores (2.5k/s at 64, 4.4k/s at 128): its OpenMP threads compete with torch.
-# * [64, 64] tanh MLP, one torch thread; n_timesteps 1.2e6 keeps `python train.py` under
+# * two 64-wide tanh layers (the first mirror-invariant), one torch thread; n_timesteps 1.2e6 keeps `python train.py` under
 #   10 minutes on the 2 cores (about 6 minutes).
 deploy_env/WingDeploy-v2:
   n_envs: 32
   n_timesteps: !!float 1.2e6
   policy: 'MlpPolicy'
-  normalize: "{'norm_obs': True, 'norm_reward': False}"
+  normalize: "{'norm_obs': True, 'norm_reward': False, 'mirror': True}"
   n_steps: 128
   batch_size: 1024
   n_epochs: 15
@@ -47,4 +61,4 @@ deploy_env/WingDeploy-v2:
   ent_coef: 0.0
   clip_range: 0.3
   max_grad_norm: 0.5
-  policy_kwargs: "dict(net_arch=[64, 64])"
+  policy_kwargs: "dict(net_arch=[64], features_extractor_class=MirrorInvariant)"

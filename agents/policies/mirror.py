@@ -16,11 +16,11 @@ Here it holds by construction:
   bit for bit too: ``normalize(M x) = M normalize(x)``.  The running statistics themselves are
   SB3's; only their use is symmetrized.
 
-In a YAML (RL Zoo syntax): ``policy_kwargs: "dict(net_arch=[64, 64],
-features_extractor_class=MirrorInvariant)"`` with ``normalize: "{'norm_obs': True,
-'norm_reward': False, 'mirror': True}"`` (``mirror`` selects :class:`MirrorVecNormalize`;
-``agents/hyperparams/ppo_mirror.yml``).  A saved run loads like any other
-(:func:`agents.policies.learned.load_policy`).
+In a YAML (RL Zoo syntax), as train.py's default ``agents/hyperparams/ppo.yml`` has it:
+``policy_kwargs: "dict(net_arch=[64], features_extractor_class=MirrorInvariant)"`` with
+``normalize: "{'norm_obs': True, 'norm_reward': False, 'mirror': True}"`` (``mirror`` selects
+:class:`MirrorVecNormalize`; a MirrorInvariant policy on normalized observations without it is
+refused).  A saved run loads like any other (:func:`agents.policies.learned.load_policy`).
 """
 
 from __future__ import annotations

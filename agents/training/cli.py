@@ -41,7 +41,11 @@ from agents.policies.learned import ALGOS, ALIASES, canonical_algo
 from agents.scenarios.seeds import MAX_TRAIN_SEED, SEED_RANGES
 from agents.scenarios.sets import FAMILIES
 from agents.training.checkpoint import json_text
-from agents.training.hyperparams import check_hyperparams, load_hyperparams
+from agents.training.hyperparams import (
+    check_hyperparams,
+    check_mirror_invariance,
+    load_hyperparams,
+)
 from agents.training.run import (
     eval_env_kwargs,
     final_comparison,
@@ -335,6 +339,7 @@ def resolve_args(argv=None) -> tuple[argparse.Namespace, dict, set]:
                 str(args.conf_file) if args.conf_file else f"{args.algo}.yml"
             )
             check_hyperparams(args.algo, hp, where)
+            check_mirror_invariance(hp, where)
             if hp.get("env_kwargs") is not None:
                 check_env_kwargs(hp["env_kwargs"], f"{where} env_kwargs")
         except (ValueError, CLIError) as e:

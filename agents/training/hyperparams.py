@@ -46,7 +46,7 @@ def load_hyperparams(algo: str, path: str | os.PathLike | None = None) -> dict:
 def normalize_kwargs(hyperparams: dict) -> dict | None:
     """VecNormalize arguments from RL Zoo's ``normalize`` entry (bool, dict or its string);
     None if normalization is off.  ``norm_reward`` defaults to False here.  One key of our
-    own: ``mirror`` (True: :class:`agents.policies.mirror.MirrorVecNormalize`)."""
+    own, ``mirror``, is left out here (:func:`mirror_normalization`)."""
     value = hyperparams.get("normalize", True)
     if isinstance(value, str):
         import ast
@@ -58,7 +58,23 @@ def normalize_kwargs(hyperparams: dict) -> dict | None:
     if isinstance(value, dict):
         kwargs.update(value)
     kwargs.update(hyperparams.get("normalize_kwargs") or {})
+    kwargs.pop("mirror", None)  # ours, not VecNormalize's: mirror_normalization
     return kwargs
+
+
+def mirror_normalization(hyperparams: dict) -> bool:
+    """``normalize``'s ``mirror`` key (default False): True selects
+    :class:`agents.policies.mirror.MirrorVecNormalize` (mirror-symmetric statistics)."""
+    value = hyperparams.get("normalize", True)
+    if isinstance(value, str):
+        import ast
+
+        value = ast.literal_eval(value)
+    if not isinstance(value, dict) or "mirror" not in value:
+        return False
+    from deploy_env import checks
+
+    return checks.flag("normalize 'mirror'", value["mirror"])
 
 
 def _schedule(value):
@@ -201,24 +217,25 @@ def check_hyperparams(algo: str, hp: dict, source: str = "hyperparameters") -> d
             ) from None
         if key == "policy_kwargs" and not isinstance(built.get("policy_kwargs"), dict):
             raise ValueError(f"{source} policy_kwargs must be a dict, got {hp[key]!r}")
-    _check_mirror(hp, source)
+    if "normalize" in hp:
+        try:
+            mirror_normalization(hp)
+        except ValueError as e:
+            raise ValueError(f"{source} {e}") from None
     return hp
 
 
-def _check_mirror(hp: dict, source: str) -> None:
-    """normalize's ``mirror`` is a flag, and a MirrorInvariant policy on normalized
-    observations needs it (plain VecNormalize statistics would break the invariance)."""
+def check_mirror_invariance(hp: dict, source: str = "hyperparameters") -> None:
+    """On a run's whole hyperparameters: a MirrorInvariant policy on normalized observations
+    needs normalize's ``mirror``: True (plain statistics would break its invariance)."""
     from agents.policies.mirror import MirrorInvariant
-    from deploy_env import checks
 
-    nk = normalize_kwargs(hp)
-    mirror = False
-    if nk is not None and "mirror" in nk:
-        mirror = checks.flag(f"{source} normalize 'mirror'", nk["mirror"])
     pk = algo_kwargs({"policy_kwargs": hp.get("policy_kwargs")}).get("policy_kwargs") or {}
-    if pk.get("features_extractor_class") is MirrorInvariant and nk is not None and not mirror:
-        raise ValueError(
-            f"{source}: features_extractor_class=MirrorInvariant on normalized observations "
-            "needs normalize's 'mirror': True (mirror-symmetric statistics), got "
-            f"{hp.get('normalize')!r}"
-        )
+    normalized = normalize_kwargs(hp) is not None
+    if pk.get("features_extractor_class") is MirrorInvariant and normalized:
+        if not mirror_normalization(hp):
+            raise ValueError(
+                f"{source}: features_extractor_class=MirrorInvariant on normalized observations "
+                "needs normalize's 'mirror': True (mirror-symmetric statistics), got "
+                f"{hp.get('normalize')!r}"
+            )

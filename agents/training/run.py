@@ -55,7 +55,7 @@ from agents.training.checkpoint import (
     save_model_files,
     write_json,
 )
-from agents.training.hyperparams import make_model, normalize_kwargs
+from agents.training.hyperparams import make_model, mirror_normalization, normalize_kwargs
 
 VALIDATION_RANGE = family_set_name("random", True)  # the default variant's validation seeds
 EVALUATION_RANGE = "evaluation"
@@ -124,7 +124,7 @@ def make_train_env(n_envs: int, hp: dict, env_kwargs: dict, vecnorm_path: Path |
     elif nk is not None:
         from agents.policies.mirror import MirrorVecNormalize
 
-        cls = MirrorVecNormalize if nk.pop("mirror", False) else VecNormalize
+        cls = MirrorVecNormalize if mirror_normalization(hp) else VecNormalize
         venv = cls(venv, **nk)
     return base, venv
 

@@ -21,7 +21,13 @@ import json
 import math
 from pathlib import Path
 
-NETS = {"small": "dict(net_arch=[64, 64])", "medium": "dict(net_arch=[128, 128])"}
+NETS = {
+    "small": "dict(net_arch=[64, 64])",
+    "medium": "dict(net_arch=[128, 128])",
+    # ppo.yml's: a mirror-invariant 64 layer, then 64 (agents/policies/mirror.py); the study of
+    # ppo.yml's values searched small and medium only
+    "mirror": "dict(net_arch=[64], features_extractor_class=MirrorInvariant)",
+}
 RDB_SCHEMES = ("sqlite", "postgresql", "mysql", "mariadb", "oracle", "mssql")
 
 
