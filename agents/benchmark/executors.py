@@ -68,7 +68,7 @@ def make_units(
     for p in policies:
         per = p.episodes_per_scenario()
         shard = max(1, int(shard_episodes) // per)
-        kwargs = p.env_kwargs if p.kind == "learned" else env_kwargs
+        kwargs = p.impl.env_kwargs(p, env_kwargs)
         for r, spec in enumerate(p.worker_specs()):
             for start in range(0, len(scenarios), shard):
                 part = scenarios[start : start + shard]

@@ -78,6 +78,11 @@ class PolicyKind:
     def episodes_per_scenario(self, spec: PolicySpec) -> int:
         return 1
 
+    def env_kwargs(self, spec: PolicySpec, env_kwargs: dict) -> dict:
+        """The environment's kwargs this policy runs in (the benchmark's, unless the kind fixes
+        some from the policy itself)."""
+        return env_kwargs
+
     def run(self, worker: dict, scenarios: list, env_kwargs: dict, slots: int) -> list[dict]:
         raise NotImplementedError
 
@@ -243,6 +248,9 @@ class Learned(PolicyKind):
             "runs": list(spec.runs),
             "observation": spec.env_kwargs.get("observation", "sensors"),
         }
+
+    def env_kwargs(self, spec, env_kwargs):
+        return spec.env_kwargs  # the benchmark's, with the models' observation (prepare_learned)
 
     def run(self, worker, scenarios, env_kwargs, slots):
         key = (worker["algo"], worker["run_dir"])
