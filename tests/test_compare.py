@@ -73,3 +73,53 @@ def test_not_a_benchmark_json(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main([str(tmp_path / "missing.json"), "a", "b"])
     assert "not a benchmark --json" in capsys.readouterr().err
+
+
+def union_results(sha="abc"):
+    def rec(ok, failure="roll_limit"):
+        return {"return": 1.0 if ok else -10.0, "success": ok, "failure": None if ok else failure}
+
+    scenarios = [{"seed": 10 + i, "wind": [0.0, float(i), 0.0]} for i in range(4)]
+    a = {  # two runs: together they complete scenarios 0, 1, 2
+        "scenario_set": {"sha256": sha},
+        "scenarios": scenarios,
+        "episodes": {
+            "p": [
+                [rec(True), rec(False), rec(False), rec(False)],
+                [rec(False), rec(True), rec(False), rec(False, "deadline")],
+            ]
+        },
+    }
+    b = {
+        "scenario_set": {"sha256": sha},
+        "scenarios": scenarios,
+        "episodes": {"q": [[rec(False), rec(False), rec(True), rec(False)]]},
+    }
+    return a, b
+
+
+def test_union_counts_what_some_run_completes(tmp_path, capsys):
+    from agents.benchmark.union import completed_by_any
+    from agents.benchmark.union import main as union_main
+
+    a, b = union_results()
+    out = completed_by_any([a, b])
+    assert out["completed"] == 3 and out["scenarios"] == 4
+    assert out["per_policy"] == {"p": 2, "q": 1}
+    assert [s["index"] for s in out["never"]] == [3]
+    assert out["never"][0]["seed"] == 13
+    assert out["never"][0]["failures"] == {"deadline": 1, "roll_limit": 2}
+    assert completed_by_any([a])["completed"] == 2
+    paths = []
+    for name, r in (("a", a), ("b", b)):
+        paths.append(tmp_path / f"{name}.json")
+        paths[-1].write_text(json.dumps({"results": r}))
+    union_main([str(p) for p in paths])
+    printed = capsys.readouterr().out
+    assert "completed by some run: 3 of 4" in printed and "#3 seed 13" in printed
+    other = dict(b, scenario_set={"sha256": "zzz"})
+    paths[1].write_text(json.dumps({"results": other}))
+    with pytest.raises(SystemExit) as err:
+        union_main([str(p) for p in paths])
+    assert err.value.code == 2
+    assert "different scenario sets" in capsys.readouterr().err
