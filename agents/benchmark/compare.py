@@ -25,6 +25,15 @@ from agents.cliutil import Parser
 PROG = "python -m agents.benchmark.compare"
 
 
+def read_results(path: Path) -> dict:
+    """The ``results`` of a benchmark run's ``--json`` (ValueError naming the file if it is
+    none)."""
+    try:
+        return json.loads(path.read_text())["results"]
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise ValueError(f"{path}: not a benchmark --json ({type(e).__name__}: {e})") from None
+
+
 def paired_comparison(episodes: dict, first: str, second: str, **boot) -> dict:
     """``{"return": (point, (lo, hi), verdict), "success": ...}`` of ``first`` minus
     ``second`` from a benchmark JSON's ``episodes`` (label -> runs -> records)."""
@@ -52,10 +61,12 @@ def main(argv=None) -> dict:
     if args.bootstrap_reps < 1:
         p.error(f"--bootstrap-reps must be >= 1, got {args.bootstrap_reps}")
     try:
-        results = json.loads(args.json.read_text())["results"]
-        episodes = results["episodes"]
-    except (OSError, ValueError, KeyError, TypeError) as e:
-        p.error(f"{args.json}: not a benchmark --json ({type(e).__name__}: {e})")
+        results = read_results(args.json)
+    except ValueError as e:
+        p.error(str(e))
+    episodes = results.get("episodes") if isinstance(results, dict) else None
+    if not isinstance(episodes, dict):
+        p.error(f"{args.json}: not a benchmark --json (no 'episodes')")
     try:
         out = paired_comparison(
             episodes, args.first, args.second, reps=args.bootstrap_reps, seed=args.bootstrap_seed

@@ -11,13 +11,13 @@ one line on stderr (exit status 2).
 
 from __future__ import annotations
 
-import json
 from collections import Counter
 from pathlib import Path
 
 import numpy as np
 
 from agents.benchmark.analysis import success_matrix
+from agents.benchmark.compare import read_results
 from agents.cliutil import Parser
 
 PROG = "python -m agents.benchmark.union"
@@ -53,12 +53,10 @@ def main(argv=None) -> dict:
     p = Parser(prog=PROG, description=__doc__.split("\n")[0])
     p.add_argument("json", type=Path, nargs="+", help="benchmark runs' --json")
     args = p.parse_args(argv)
-    results = []
-    for path in args.json:
-        try:
-            results.append(json.loads(path.read_text())["results"])
-        except (OSError, ValueError, KeyError, TypeError) as e:
-            p.error(f"{path}: not a benchmark --json ({type(e).__name__}: {e})")
+    try:
+        results = [read_results(path) for path in args.json]
+    except ValueError as e:
+        p.error(str(e))
     try:
         out = completed_by_any(results)
     except (ValueError, KeyError) as e:

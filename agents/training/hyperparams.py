@@ -47,11 +47,7 @@ def normalize_kwargs(hyperparams: dict) -> dict | None:
     """VecNormalize arguments from RL Zoo's ``normalize`` entry (bool, dict or its string);
     None if normalization is off.  ``norm_reward`` defaults to False here.  One key of our
     own, ``mirror``, is left out here (:func:`mirror_normalization`)."""
-    value = hyperparams.get("normalize", True)
-    if isinstance(value, str):
-        import ast
-
-        value = ast.literal_eval(value)
+    value = _normalize_entry(hyperparams)
     if value is False or value is None:
         return None
     kwargs = {"norm_obs": True, "norm_reward": False}
@@ -62,14 +58,20 @@ def normalize_kwargs(hyperparams: dict) -> dict | None:
     return kwargs
 
 
-def mirror_normalization(hyperparams: dict) -> bool:
-    """``normalize``'s ``mirror`` key (default False): True selects
-    :class:`agents.policies.mirror.MirrorVecNormalize` (mirror-symmetric statistics)."""
+def _normalize_entry(hyperparams: dict):
+    """RL Zoo's ``normalize`` entry (default True), its string form parsed."""
     value = hyperparams.get("normalize", True)
     if isinstance(value, str):
         import ast
 
         value = ast.literal_eval(value)
+    return value
+
+
+def mirror_normalization(hyperparams: dict) -> bool:
+    """``normalize``'s ``mirror`` key (default False): True selects
+    :class:`agents.policies.mirror.MirrorVecNormalize` (mirror-symmetric statistics)."""
+    value = _normalize_entry(hyperparams)
     if not isinstance(value, dict) or "mirror" not in value:
         return False
     from deploy_env import checks
@@ -230,7 +232,7 @@ def check_mirror_invariance(hp: dict, source: str = "hyperparameters") -> None:
     needs normalize's ``mirror``: True (plain statistics would break its invariance)."""
     from agents.policies.mirror import MirrorInvariant
 
-    pk = algo_kwargs({"policy_kwargs": hp.get("policy_kwargs")}).get("policy_kwargs") or {}
+    pk = _policy_kwargs(hp.get("policy_kwargs"))
     normalized = normalize_kwargs(hp) is not None
     if pk.get("features_extractor_class") is MirrorInvariant and normalized:
         if not mirror_normalization(hp):
