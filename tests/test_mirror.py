@@ -23,6 +23,7 @@ from agents.training.hyperparams import (
     check_hyperparams,
     check_mirror_invariance,
     load_hyperparams,
+    mirror_normalization,
 )
 from deploy_env.envs.observation import OBSERVATION_SETS
 
@@ -82,7 +83,7 @@ def test_bad_arguments_are_refused():
     with pytest.raises(ValueError, match="flat observation"):
         MirrorInvariant(spaces.Box(-1.0, 1.0, (2, 13), np.float32))
     for bad in (0, -3, 2.5, True):
-        with pytest.raises(ValueError, match="features_dim must be an integer >= 1"):
+        with pytest.raises(ValueError, match=r"features_dim must be an integer in \[1, inf\)"):
             MirrorInvariant(box(13), features_dim=bad)
     hp = load_hyperparams("ppo", CONF)
     check_hyperparams("ppo", hp, "ppo.yml")  # the shipped file passes
@@ -93,6 +94,14 @@ def test_bad_arguments_are_refused():
     with pytest.raises(ValueError, match="x.yml normalize 'mirror' must be"):
         check_hyperparams("ppo", dict(hp, normalize="{'mirror': 'yes'}"), "x.yml")
     check_mirror_invariance(dict(hp, normalize=False), "x.yml")  # unnormalized: exact anyway
+    # normalize_kwargs' mirror is honoured (it overrides normalize's, as VecNormalize's keys do)
+    check_mirror_invariance(dict(plain, normalize_kwargs={"mirror": True}), "x.yml")
+    assert mirror_normalization(dict(plain, normalize_kwargs={"mirror": True}))
+    assert not mirror_normalization(dict(hp, normalize_kwargs={"mirror": False}))
+    with pytest.raises(ValueError, match="needs normalize's 'mirror': True"):
+        check_mirror_invariance(dict(hp, normalize_kwargs={"mirror": False}), "x.yml")
+    with pytest.raises(ValueError, match="x.yml normalize 'mirror' must be"):
+        check_hyperparams("ppo", dict(hp, normalize_kwargs={"mirror": 2}), "x.yml")
 
 
 @pytest.fixture(scope="module")

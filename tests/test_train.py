@@ -246,8 +246,8 @@ def test_yaml_observation_is_the_evaluated_one_and_the_reward_trains_only(tmp_pa
     variant's).  Before, an avionics model was validated on the sensors set and failed."""
     import yaml
 
-    from agents.benchmark.specs import observation_by_dim
     from agents.training.hyperparams import HYPERPARAMS_DIR
+    from deploy_env.envs.observation import observation_set_of_size
 
     hp = yaml.safe_load((HYPERPARAMS_DIR / "ppo.yml").read_text())
     key = next(iter(hp))
@@ -262,7 +262,7 @@ def test_yaml_observation_is_the_evaluated_one_and_the_reward_trains_only(tmp_pa
     assert cfg["env_kwargs"] == {"observation": "avionics"}
     assert cfg["train_env_kwargs"]["reward_weights"] == {"failure_penalty": 30}
     for d in (out, out / "best"):
-        assert observation_by_dim()[load_policy(d).observation_shape[0]] == "avionics"
+        assert observation_set_of_size(load_policy(d).observation_shape[0]) == "avionics"
     # the constant and the oracle are scored with the task's own reward: the same records
     # as a comparison with the default reward weights
     from agents.evaluation import evaluate

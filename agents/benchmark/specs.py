@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from agents.evaluation import evaluate
 from agents.policies.fixed_gamma import FixedGamma, check_gamma, gamma_grid
 from agents.policies.oracle import CONSTANT_STEP_DEG, evaluate_oracle, gamma_sweep
+from deploy_env.envs.observation import observation_sets_by_size
 
 
 class BenchmarkError(ValueError):
@@ -290,7 +291,7 @@ class Release(PolicyKind):
             policy = ReleaseOption.load(worker["path"])
         except (OSError, ValueError, KeyError) as e:
             raise BenchmarkError(f"release policy {worker['path']}: {e}") from None
-        by_dim = observation_by_dim()
+        by_dim = observation_sets_by_size()
         if policy.obs_dim not in by_dim:
             raise BenchmarkError(
                 f"release policy {worker['path']}: obs_dim {policy.obs_dim} is no observation set "
@@ -335,20 +336,13 @@ def parse_policies(tokens, oracle_step: float = 1.0) -> list[PolicySpec]:
     return out
 
 
-def observation_by_dim() -> dict[int, str]:
-    """Observation size -> observation set name, from the env's observation table."""
-    from deploy_env.envs.observation import OBSERVATION_SETS
-
-    return {len(rows): name for name, rows in OBSERVATION_SETS.items()}
-
-
 def prepare_learned(policies: list[PolicySpec], env_kwargs: dict) -> list[PolicySpec]:
     """Load every learned run once (missing / corrupt models, a run of another algorithm than
     its spec names fail here, before any work) and fix its observation setting from the
     model's observation shape."""
     from agents.policies.learned import canonical_algo, load_policy, saved_algo
 
-    by_dim = observation_by_dim()
+    by_dim = observation_sets_by_size()
     out = []
     for p in policies:
         if p.kind != Learned.name:

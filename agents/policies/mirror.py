@@ -32,6 +32,7 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.vec_env import VecNormalize
 from torch import nn
 
+from deploy_env import checks
 from deploy_env.envs.observation import mirror_image, observation_set_of_size
 
 __all__ = ["MirrorInvariant", "MirrorVecNormalize", "mirror_map_of"]
@@ -51,8 +52,7 @@ class MirrorInvariant(BaseFeaturesExtractor):
     mirror image.  ``features_dim``: the width of the layer (64)."""
 
     def __init__(self, observation_space: spaces.Box, features_dim: int = 64):
-        if isinstance(features_dim, bool) or not isinstance(features_dim, int) or features_dim < 1:
-            raise ValueError(f"features_dim must be an integer >= 1, got {features_dim!r}")
+        features_dim = checks.integer("features_dim", features_dim, 1)
         index, sign = mirror_map_of(observation_space)
         super().__init__(observation_space, features_dim)
         self.register_buffer("index", torch.as_tensor(index))

@@ -69,14 +69,17 @@ def _normalize_entry(hyperparams: dict):
 
 
 def mirror_normalization(hyperparams: dict) -> bool:
-    """``normalize``'s ``mirror`` key (default False): True selects
+    """The ``mirror`` key (default False) of ``normalize`` or of ``normalize_kwargs`` (which
+    overrides it, as for VecNormalize's own keys): True selects
     :class:`agents.policies.mirror.MirrorVecNormalize` (mirror-symmetric statistics)."""
     value = _normalize_entry(hyperparams)
-    if not isinstance(value, dict) or "mirror" not in value:
+    merged = dict(value) if isinstance(value, dict) else {}
+    merged.update(hyperparams.get("normalize_kwargs") or {})
+    if "mirror" not in merged:
         return False
     from deploy_env import checks
 
-    return checks.flag("normalize 'mirror'", value["mirror"])
+    return checks.flag("normalize 'mirror'", merged["mirror"])
 
 
 def _schedule(value):
@@ -219,7 +222,7 @@ def check_hyperparams(algo: str, hp: dict, source: str = "hyperparameters") -> d
             ) from None
         if key == "policy_kwargs" and not isinstance(built.get("policy_kwargs"), dict):
             raise ValueError(f"{source} policy_kwargs must be a dict, got {hp[key]!r}")
-    if "normalize" in hp:
+    if "normalize" in hp or "normalize_kwargs" in hp:
         try:
             mirror_normalization(hp)
         except ValueError as e:

@@ -220,10 +220,15 @@ def mirror_image(observation: str) -> tuple[np.ndarray, np.ndarray]:
     return np.array(index, dtype=np.int64), np.array(sign, dtype=np.float32)
 
 
+def observation_sets_by_size() -> dict[int, str]:
+    """Observation size -> the name of the observation set of that size."""
+    return {len(rows): name for name, rows in OBSERVATION_SETS.items()}
+
+
 def observation_set_of_size(n) -> str:
     """The name of the observation set with ``n`` entries (13: "sensors", 20: "avionics",
     27: "privileged")."""
-    sizes = {len(rows): name for name, rows in OBSERVATION_SETS.items()}
+    sizes = observation_sets_by_size()
     if isinstance(n, bool) or not isinstance(n, int | np.integer) or int(n) not in sizes:
         raise ValueError(f"observation size must be one of {sorted(sizes)}, got {n!r}")
     return sizes[int(n)]
