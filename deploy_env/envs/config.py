@@ -86,6 +86,11 @@ class RewardWeights:
     - transmission_impulse * |J9| (at each impulsive engagement or clamp)
     - peak_roll * (increase of the running peak |roll|, deg).
 
+    The transmission-impulse term acts only with a rigid transmission
+    (``transmission_torque_capacity = inf``): the default slip clutch of finite capacity
+    engages and clamps without an impulse (it slips instead), so with it J9 is 0 and the term
+    is 0 (``tests/test_clutch.py``); it is kept for the rigid model of the note.
+
     Defaults: completion dominates (a success is worth 2 x 10 against a failure); a typical
     0.3 s deployment costs 1.5, two locks of 0.3 N m s 3, a 40 deg roll 0.8, so the three
     secondary goals of the note (sooner, smaller impacts, less roll) weigh about alike.

@@ -4,7 +4,7 @@ The reward (weights in :class:`~deploy_env.envs.config.RewardWeights`)::
 
     r = - time * control_dt                          every step
         - lock_impulse * |I_B|, |I_C|                at each lock (note Eqs. 14-15)
-        - transmission_impulse * (increase of sum |J9|)
+        - transmission_impulse * (increase of sum |J9|)    (0 with the slip clutch)
         - peak_roll * (increase of the running peak |roll|, deg)
         + success_bonus                              when both wings have locked
         - failure_penalty                            on failure

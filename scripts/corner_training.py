@@ -1,0 +1,100 @@
+"""train.py with more training weight in a wind corner (an experiment of issue 13, no gain).
+
+    CORNER_WEIGHT=0.3 CORNER_BACKWIND=0,15 CORNER_SIDEWIND=16.5,18 \\
+        python scripts/corner_training.py --seed 0 --out runs/v2x_cornerB/ppo_seed0 \\
+        --threads 1 --no-final-eval
+
+takes every train.py argument.  A fraction ``CORNER_WEIGHT`` of the *training* episodes has
+its mean wind redrawn in the corner: backwind uniform in ``CORNER_BACKWIND`` and sidewind of
+magnitude uniform in ``CORNER_SIDEWIND`` (m/s), its side chosen at random (the mirror-invariant
+policy sees both sides alike anyway).  The redraw uses a stream of the episode's own
+:class:`~deploy_env.wind.distribution.EpisodeStreams` (child 97, which no wind component uses),
+so a run is as reproducible as train.py's.  Validation and held-out scenarios are drawn from
+the variant's own distribution, as in train.py, and scored on the task's winds.
+
+Why: each PPO seed fails 16-27 of the 1000 ``random-v2`` test scenarios, nearly all at
+``|sidewind|`` 17.2-17.9 m/s with backwinds of 4-14 m/s, where the default winds put 1 in 77
+training episodes (the default corner weight 0.3 puts 1 in 9).  The experiment, not the environment, changes the distribution (the
+task's winds stay those of ``WingDeploy-v2``), hence a script rather than a
+``WindDistribution`` option.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from deploy_env.wind import distribution as wind_distribution
+
+CORNER_STREAM = 97  # a child of the episode's streams that no wind component uses
+
+
+def _pair(name: str, default: str) -> tuple[float, float]:
+    text = os.environ.get(name, default)
+    try:
+        lo, hi = (float(x) for x in text.split(","))
+    except ValueError:
+        raise SystemExit(f"{name} must be 'lo,hi' (two numbers, m/s), got {text!r}") from None
+    if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
+        raise SystemExit(f"{name} must be 'lo,hi' with finite lo <= hi, got {text!r}")
+    return lo, hi
+
+
+def _weight(text: str) -> float:
+    try:
+        weight = float(text)
+    except ValueError:
+        weight = float("nan")
+    if not 0.0 <= weight <= 1.0:
+        raise SystemExit(f"CORNER_WEIGHT must be a number in [0, 1], got {text!r}")
+    return weight
+
+
+def corner_sampler(weight: float, backwind, sidewind):
+    """A ``WindDistribution.sample`` that redraws the mean wind of a fraction ``weight`` of the
+    episodes in the corner (backwind in ``backwind``, sidewind magnitude in ``sidewind``)."""
+    plain = wind_distribution.WindDistribution.sample
+    state = {"on": True}
+
+    def sample(self, rng):
+        streams = wind_distribution._streams(rng)
+        out = plain(self, streams)
+        if state["on"]:
+            g = streams.generator(CORNER_STREAM)
+            if g.random() < weight:
+                w = np.array(out["wind"], dtype=float)
+                w[0] = g.uniform(*backwind)
+                w[1] = (1.0 if g.random() >= 0.5 else -1.0) * g.uniform(*sidewind)
+                out["wind"] = w
+        return out
+
+    return sample, state
+
+
+def main() -> None:
+    weight = _weight(os.environ.get("CORNER_WEIGHT", "0.3"))
+    backwind = _pair("CORNER_BACKWIND", "0,15")
+    sidewind = _pair("CORNER_SIDEWIND", "16.5,18")
+    sample, state = corner_sampler(weight, backwind, sidewind)
+    wind_distribution.WindDistribution.sample = sample
+
+    import agents.training.run as run
+
+    scenarios = run.sampled_scenarios
+
+    def task_scenarios(*args, **kwargs):  # validation / held-out: the task's own winds
+        state["on"] = False
+        try:
+            return scenarios(*args, **kwargs)
+        finally:
+            state["on"] = True
+
+    run.sampled_scenarios = task_scenarios
+    from agents.training import main as train_main
+
+    train_main()
+
+
+if __name__ == "__main__":
+    main()
