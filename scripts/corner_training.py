@@ -26,6 +26,7 @@ import os
 import numpy as np
 
 from deploy_env.wind import distribution as wind_distribution
+from deploy_env.wind.distribution import EpisodeStreams
 
 CORNER_STREAM = 97  # a child of the episode's streams that no wind component uses
 
@@ -58,7 +59,7 @@ def corner_sampler(weight: float, backwind, sidewind):
     state = {"on": True}
 
     def sample(self, rng):
-        streams = wind_distribution._streams(rng)
+        streams = rng if isinstance(rng, EpisodeStreams) else EpisodeStreams(rng)
         out = plain(self, streams)
         if state["on"]:
             g = streams.generator(CORNER_STREAM)
