@@ -47,39 +47,39 @@ def normalize_kwargs(hyperparams: dict) -> dict | None:
     """VecNormalize arguments from RL Zoo's ``normalize`` entry (bool, dict or its string);
     None if normalization is off.  ``norm_reward`` defaults to False here.  One key of our
     own, ``mirror``, is left out here (:func:`mirror_normalization`)."""
-    value = _normalize_entry(hyperparams)
-    if value is False or value is None:
+    on, kwargs = _normalize_settings(hyperparams)
+    if not on:
         return None
-    kwargs = {"norm_obs": True, "norm_reward": False}
-    if isinstance(value, dict):
-        kwargs.update(value)
-    kwargs.update(hyperparams.get("normalize_kwargs") or {})
     kwargs.pop("mirror", None)  # ours, not VecNormalize's: mirror_normalization
     return kwargs
 
 
-def _normalize_entry(hyperparams: dict):
-    """RL Zoo's ``normalize`` entry (default True), its string form parsed."""
+def _normalize_settings(hyperparams: dict) -> tuple[bool, dict]:
+    """Whether RL Zoo's ``normalize`` entry (default True; its string form parsed) turns
+    normalization on, and its settings: the defaults, the entry's dict, then
+    ``normalize_kwargs`` over both."""
     value = hyperparams.get("normalize", True)
     if isinstance(value, str):
         import ast
 
         value = ast.literal_eval(value)
-    return value
+    settings = {"norm_obs": True, "norm_reward": False}
+    if isinstance(value, dict):
+        settings.update(value)
+    settings.update(hyperparams.get("normalize_kwargs") or {})
+    return value is not False and value is not None, settings
 
 
 def mirror_normalization(hyperparams: dict) -> bool:
     """The ``mirror`` key (default False) of ``normalize`` or of ``normalize_kwargs`` (which
     overrides it, as for VecNormalize's own keys): True selects
     :class:`agents.policies.mirror.MirrorVecNormalize` (mirror-symmetric statistics)."""
-    value = _normalize_entry(hyperparams)
-    merged = dict(value) if isinstance(value, dict) else {}
-    merged.update(hyperparams.get("normalize_kwargs") or {})
-    if "mirror" not in merged:
+    _, settings = _normalize_settings(hyperparams)
+    if "mirror" not in settings:
         return False
     from deploy_env import checks
 
-    return checks.flag("normalize 'mirror'", merged["mirror"])
+    return checks.flag("normalize 'mirror'", settings["mirror"])
 
 
 def _schedule(value):
