@@ -1,4 +1,5 @@
-"""train.py with more training weight in a wind corner (an experiment of issue 13, no gain).
+"""train.py with more training weight in a wind corner (an experiment of issue 13; README,
+"What was tried": ahead of the defaults, not separable on `random-v2`).
 
     CORNER_WEIGHT=0.3 CORNER_BACKWIND=0,15 CORNER_SIDEWIND=16.5,18 \\
         python scripts/corner_training.py --seed 0 --out runs/v2x_cornerB/ppo_seed0 \\
@@ -12,11 +13,12 @@ policy sees both sides alike anyway).  The redraw uses a stream of the episode's
 so a run is as reproducible as train.py's.  Validation and held-out scenarios are drawn from
 the variant's own distribution, as in train.py, and scored on the task's winds.
 
-Why: each PPO seed fails 16-27 of the 1000 ``random-v2`` test scenarios, nearly all at
-``|sidewind|`` 17.2-17.9 m/s with backwinds of 4-14 m/s, where the default winds put 1 in 77
-training episodes (the default corner weight 0.3 puts 1 in 9).  The experiment, not the environment, changes the distribution (the
-task's winds stay those of ``WingDeploy-v2``), hence a script rather than a
-``WindDistribution`` option.
+Why: each PPO seed's best checkpoint fails 12-37 of the 1000 ``random-v2`` test scenarios,
+nearly all at ``|sidewind|`` 17.2-17.9 m/s with backwinds of 4-14 m/s, where the default
+winds put 1 in 77 training episodes (the default corner weight 0.3 puts 1 in 9).  The
+experiment, not the environment, changes the distribution (the task's winds stay those of
+``WingDeploy-v2``), hence a script rather than a ``WindDistribution`` option.  The corner's
+ranges are checked against the wind distribution's own bounds (``WindDistribution``).
 """
 
 from __future__ import annotations
@@ -52,6 +54,17 @@ def _weight(text: str) -> float:
     return weight
 
 
+def check_corner(backwind, sidewind) -> None:
+    """SystemExit unless the corner lies inside what a ``WindDistribution`` accepts (the
+    sidewind range being of magnitudes, >= 0)."""
+    if sidewind[0] < 0.0:
+        raise SystemExit(f"CORNER_SIDEWIND is a magnitude range, lo >= 0, got {sidewind}")
+    try:
+        wind_distribution.WindDistribution(backwind=backwind, sidewind=(-sidewind[1], sidewind[1]))
+    except ValueError as e:
+        raise SystemExit(f"CORNER_BACKWIND / CORNER_SIDEWIND: {e}") from None
+
+
 def corner_sampler(weight: float, backwind, sidewind):
     """A ``WindDistribution.sample`` that redraws the mean wind of a fraction ``weight`` of the
     episodes in the corner (backwind in ``backwind``, sidewind magnitude in ``sidewind``)."""
@@ -77,6 +90,7 @@ def main() -> None:
     weight = _weight(os.environ.get("CORNER_WEIGHT", "0.3"))
     backwind = _pair("CORNER_BACKWIND", "0,15")
     sidewind = _pair("CORNER_SIDEWIND", "16.5,18")
+    check_corner(backwind, sidewind)
     sample, state = corner_sampler(weight, backwind, sidewind)
     wind_distribution.WindDistribution.sample = sample
 

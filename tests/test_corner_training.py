@@ -68,3 +68,11 @@ def test_bad_ranges_name_the_variable(monkeypatch, text):
 def test_bad_weight_is_refused(text):
     with pytest.raises(SystemExit, match=r"CORNER_WEIGHT must be a number in \[0, 1\]"):
         corner._weight(text)
+
+
+def test_corner_outside_the_wind_bounds_is_refused():
+    corner.check_corner((0.0, 15.0), (16.5, 18.0))  # the default passes
+    with pytest.raises(SystemExit, match="CORNER_SIDEWIND is a magnitude range"):
+        corner.check_corner((0.0, 15.0), (-1.0, 18.0))
+    with pytest.raises(SystemExit, match="CORNER_BACKWIND / CORNER_SIDEWIND: .*sidewind"):
+        corner.check_corner((0.0, 15.0), (16.5, 1e6))
