@@ -86,7 +86,9 @@ def corner_sampler(weight: float, backwind, sidewind):
     return sample, state
 
 
-def main() -> None:
+def install() -> None:
+    """Patch the wind's sampling and train.py's scenario sets with the corner of the
+    environment's ``CORNER_*`` variables (validation and held-out: the task's own winds)."""
     weight = _weight(os.environ.get("CORNER_WEIGHT", "0.3"))
     backwind = _pair("CORNER_BACKWIND", "0,15")
     sidewind = _pair("CORNER_SIDEWIND", "16.5,18")
@@ -106,6 +108,10 @@ def main() -> None:
             state["on"] = True
 
     run.sampled_scenarios = task_scenarios
+
+
+def main() -> None:
+    install()
     from agents.training import main as train_main
 
     train_main()

@@ -208,3 +208,20 @@ def test_release_kind_runs_a_policy_file(tmp_path):
     recs = spec.impl.run(worker, SCENARIOS[:2], {}, 8)
     ref = evaluate(FixedGamma(70.0), SCENARIOS[:2])
     assert [r["return"] for r in recs] == [r["return"] for r in ref]
+    # a worker loads the file once for all its shards, and each shard starts afresh
+    calls = []
+    load = ReleaseOption.load
+    try:
+        ReleaseOption.load = classmethod(lambda cls, p: calls.append(p) or load(p))
+        path2 = tmp_path / "seed1.json"
+        ReleaseOption(ConstantChooser(69), grid, k=2).save(path2)
+        (worker2,) = parse_policies([f"release:{path2}"])[0].worker_specs()
+        shards = [spec.impl.run(worker2, SCENARIOS[k : k + 1], {}, 8) for k in (0, 1, 0)]
+    finally:
+        ReleaseOption.load = load
+    assert calls == [str(path2)]
+    assert [r[0]["return"] for r in shards] == [
+        ref[0]["return"],
+        ref[1]["return"],
+        ref[0]["return"],
+    ]

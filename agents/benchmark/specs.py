@@ -218,8 +218,16 @@ def _expand_runs(label: str, text: str) -> tuple[str, ...]:
     return tuple(runs)
 
 
-_LEARNED_CACHE: dict = {}
+_POLICY_CACHE: dict = {}  # (kind, file) -> the loaded policy, once per worker process
 THREADS = {"limited": False}
+
+
+def _cached_policy(key: tuple, load):
+    """The policy of ``key``, loaded by ``load()`` the first time a worker needs it (a
+    benchmark hands each worker several shards of the same policy)."""
+    if key not in _POLICY_CACHE:
+        _POLICY_CACHE[key] = load()
+    return _POLICY_CACHE[key]
 
 
 @register
@@ -254,16 +262,17 @@ class Learned(PolicyKind):
         return spec.env_kwargs  # the benchmark's, with the models' observation (prepare_learned)
 
     def run(self, worker, scenarios, env_kwargs, slots):
-        key = (worker["algo"], worker["run_dir"])
-        if key not in _LEARNED_CACHE:
+        def load():
             from agents.policies.learned import load_policy
 
             if THREADS["limited"]:
                 import torch
 
                 torch.set_num_threads(1)
-            _LEARNED_CACHE[key] = load_policy(worker["run_dir"], algo=worker["algo"])
-        return evaluate(_LEARNED_CACHE[key], scenarios, env_kwargs, slots=slots)
+            return load_policy(worker["run_dir"], algo=worker["algo"])
+
+        policy = _cached_policy((self.name, worker["algo"], worker["run_dir"]), load)
+        return evaluate(policy, scenarios, env_kwargs, slots=slots)
 
 
 @register
@@ -287,10 +296,14 @@ class Release(PolicyKind):
     def run(self, worker, scenarios, env_kwargs, slots):
         from agents.policies.release_option import ReleaseOption
 
-        try:
-            policy = ReleaseOption.load(worker["path"])
-        except (OSError, ValueError, KeyError) as e:
-            raise BenchmarkError(f"release policy {worker['path']}: {e}") from None
+        def load():
+            try:
+                return ReleaseOption.load(worker["path"])
+            except (OSError, ValueError, KeyError) as e:
+                raise BenchmarkError(f"release policy {worker['path']}: {e}") from None
+
+        policy = _cached_policy((self.name, worker["path"]), load)
+        policy.reset()  # its latched per-slot state starts afresh (evaluate marks starts too)
         by_dim = observation_sets_by_size()
         if policy.obs_dim not in by_dim:
             raise BenchmarkError(
