@@ -144,6 +144,8 @@ def test_student_run_directory_and_dagger_labels(teachers, scenarios, tmp_path):
         ({"batch": 0}, "batch must be"),
         ({"patch_weight": -1.0}, "patch_weight must be"),
         ({"dagger_rounds": -1}, "dagger_rounds must be"),
+        ({"seed": -1}, "seed must be"),
+        ({"seed": 1.5}, "seed must be"),
     ],
 )
 def test_bad_settings_name_the_parameter(teachers, scenarios, tmp_path, kwargs, message):

@@ -12,7 +12,8 @@ range                      seeds                          used by
 =========================  =============================  ==========================================
 ``training``               [0, 1e9)                       train.py's sub-environments (``--seed`` +
                                                           i, i < n_envs; later resets continue
-                                                          those streams), scripts' fitting sets
+                                                          those streams), scripts' fitting sets,
+                                                          the distillation pool (5e8 + k, 6e8 + k)
 ``evaluation``             [1.000e9, 1.010e9)             train.py's held-out final comparison
 ``validation-random-v2``   [1.130e9, 1.140e9)             train.py's model selection, the best
                                                           constant for random-v2 / sidewind-sweep

@@ -234,13 +234,15 @@ def _labeler(teachers: dict, teacher_of: dict):
     return label
 
 
-def check_settings(epochs, lr, batch, patch_weight, dagger_rounds) -> tuple:
+def check_settings(epochs, lr, batch, patch_weight, dagger_rounds, seed) -> tuple:
+    """The cloning's settings, checked (a ValueError naming the first bad one)."""
     return (
         checks.integer("epochs", epochs, 1, 10_000),
         checks.number("lr", lr, 0.0, 1.0, lo_open=True),
         checks.integer("batch", batch, 1, 10**7),
         checks.number("patch_weight", patch_weight, 0.0, 1e6),
         checks.integer("dagger_rounds", dagger_rounds, 0, 100),
+        checks.integer("seed", seed, 0, 2**31 - 1),
     )
 
 
@@ -265,8 +267,8 @@ def distill(
 
     from agents.policies.learned import load_policy
 
-    epochs, lr, batch, patch_weight, dagger_rounds = check_settings(
-        epochs, lr, batch, patch_weight, dagger_rounds
+    epochs, lr, batch, patch_weight, dagger_rounds, seed = check_settings(
+        epochs, lr, batch, patch_weight, dagger_rounds, seed
     )
     teachers = [str(t) for t in teachers]
     if init not in teachers:
@@ -307,12 +309,7 @@ def distill(
     for r in range(dagger_rounds + 1):
         if r > 0:  # DAgger: the student's own observations, labelled by the assigned teachers
             own = record(student, scenarios, labeler)
-            pm = np.concatenate(
-                [
-                    np.full(own.rows(j).stop - own.rows(j).start, teacher[j] != i0)
-                    for j in range(len(scenarios))
-                ]
-            )
+            pm = np.repeat(teacher != i0, np.diff(own.offsets))
             obs = np.concatenate([obs, own.obs])
             act = np.concatenate([act, own.act.astype(np.int64)])
             patched = np.concatenate([patched, pm])
