@@ -10,6 +10,8 @@ checks of JSON arguments.
 * :func:`env_kwargs_argument`: a ``--env-kwargs`` JSON object checked by the environment's own
   validation, with its numbers through :mod:`deploy_env.checks` first (a string or a bool is
   not a number).
+* :func:`fraction_variable`: an environment variable of a script that must be a number in
+  [0, 1].
 """
 
 from __future__ import annotations
@@ -34,6 +36,18 @@ class Parser(argparse.ArgumentParser):
 
     def error(self, message):  # argparse's hook
         self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def fraction_variable(name: str, text: str) -> float:
+    """The value ``text`` of the environment variable ``name`` as a number in [0, 1];
+    SystemExit naming the variable otherwise (NaN and non-numbers included)."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not 0.0 <= value <= 1.0:
+        raise SystemExit(f"{name} must be a number in [0, 1], got {text!r}")
+    return value
 
 
 def fail(prog: str, message: str) -> SystemExit:

@@ -27,6 +27,7 @@ import os
 
 import numpy as np
 
+from agents.cliutil import fraction_variable
 from deploy_env.wind import distribution as wind_distribution
 from deploy_env.wind.distribution import EpisodeStreams
 
@@ -45,13 +46,7 @@ def _pair(name: str, default: str) -> tuple[float, float]:
 
 
 def _weight(text: str) -> float:
-    try:
-        weight = float(text)
-    except ValueError:
-        weight = float("nan")
-    if not 0.0 <= weight <= 1.0:
-        raise SystemExit(f"CORNER_WEIGHT must be a number in [0, 1], got {text!r}")
-    return weight
+    return fraction_variable("CORNER_WEIGHT", text)
 
 
 def check_corner(backwind, sidewind) -> None:

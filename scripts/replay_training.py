@@ -32,6 +32,7 @@ from __future__ import annotations
 import os
 from collections import OrderedDict
 
+from agents.cliutil import fraction_variable
 from deploy_env.envs import batch as batch_module
 from deploy_env.wind.distribution import EpisodeStreams
 
@@ -39,13 +40,7 @@ REPLAY_STREAM = 98  # a child of the episode's streams that no wind component us
 
 
 def _fraction(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = float("nan")
-    if not 0.0 <= value <= 1.0:
-        raise SystemExit(f"REPLAY_FRACTION must be a number in [0, 1], got {text!r}")
-    return value
+    return fraction_variable("REPLAY_FRACTION", text)
 
 
 def _size(text: str) -> int:

@@ -372,9 +372,9 @@ def main(argv=None) -> None:
     import argparse
     from concurrent.futures import ProcessPoolExecutor
 
-    from agents.cliutil import fail
+    from agents.cliutil import Parser, fail
 
-    p = argparse.ArgumentParser(
+    p = Parser(
         prog="python -m agents.training.distill",
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
