@@ -93,10 +93,10 @@ def plain(value):
     return value
 
 
-def sampled_scenarios(distribution: WindDistribution, seed_range: str, count: int) -> list[dict]:
-    """The first ``count`` scenarios of ``distribution`` on the seeds of ``seed_range``."""
+def scenarios_on_seeds(distribution: WindDistribution, seed_list) -> list[dict]:
+    """The scenario of ``distribution`` on each seed of ``seed_list`` (JSON types)."""
     out = []
-    for seed in seeds(seed_range, count):
+    for seed in seed_list:
         s = distribution.sample(np.random.default_rng(seed))
         out.append(
             {
@@ -107,6 +107,11 @@ def sampled_scenarios(distribution: WindDistribution, seed_range: str, count: in
             }
         )
     return out
+
+
+def sampled_scenarios(distribution: WindDistribution, seed_range: str, count: int) -> list[dict]:
+    """The first ``count`` scenarios of ``distribution`` on the seeds of ``seed_range``."""
+    return scenarios_on_seeds(distribution, seeds(seed_range, count))
 
 
 @dataclass(frozen=True)

@@ -45,7 +45,7 @@ from pathlib import Path
 import numpy as np
 
 from agents.evaluation import evaluate
-from agents.scenarios.sets import FAMILIES, plain, scenario_digest
+from agents.scenarios.sets import FAMILIES, scenario_digest, scenarios_on_seeds
 from agents.training.checkpoint import write_json
 from deploy_env import checks
 from deploy_env.files import atomic_path
@@ -63,15 +63,10 @@ def pool_scenarios(n_plain: int, n_corner: int, family: str = "random") -> list[
     n_plain = checks.integer("n_plain", n_plain, 0, POOL_PART)
     n_corner = checks.integer("n_corner", n_corner, 0, POOL_PART)
     checks.choice("family", family, sorted(FAMILIES))
-    out = []
-    for dist, first, n in (
-        (FAMILIES[family].distribution(), POOL_SEEDS["plain"], n_plain),
-        (CORNER_WINDS, POOL_SEEDS["corner"], n_corner),
-    ):
-        for seed in range(first, first + n):
-            s = dist.sample(np.random.default_rng(seed))
-            out.append({"seed": seed} | {k: plain(s[k]) for k in ("wind", "gust", "turbulence")})
-    return out
+    first_plain, first_corner = POOL_SEEDS["plain"], POOL_SEEDS["corner"]
+    return scenarios_on_seeds(
+        FAMILIES[family].distribution(), range(first_plain, first_plain + n_plain)
+    ) + scenarios_on_seeds(CORNER_WINDS, range(first_corner, first_corner + n_corner))
 
 
 # ------------------------------------------------------------------------------ recording
