@@ -82,6 +82,7 @@ import scipy.linalg as sla  # noqa: E402
 from numba import njit  # noqa: E402
 
 from deploy_env.files import atomic_write  # noqa: E402
+from deploy_env.physics.cache import new_cache  # noqa: E402
 from deploy_env.physics.constraints import (  # noqa: E402
     FREE,
     LOCK,
@@ -160,9 +161,10 @@ def _loop_rk4(x, h, P, W, mode, rigid, n):
 @njit
 def _loop_events(x, P, W, mode, rigid, sched, n):
     g = np.empty(NE)
+    at = new_cache()  # t changes every call: each call assembles, as at a sub-step's end
     acc = 0.0
     for i in range(n):
-        _all_events(x, 1e-9 * i, P, W, mode, rigid, sched, g)
+        _all_events(x, 1e-9 * i, P, W, mode, rigid, sched, g, at)
         acc += g[0]
     return acc
 
@@ -173,12 +175,13 @@ def _smooth_steps(x, mode, P, W, dt, sched, nsteps, with_events):
     rigid = P[31] > 0.5
     xn = np.empty(NX)
     g = np.empty(NE)
+    at = new_cache()
     t = 0.0
     acc = 0.0
     for _ in range(nsteps):
         rk4_step(x, t, dt, P, W, mode, rigid, xn)
         if with_events:
-            _all_events(xn, t + dt, P, W, mode, rigid, sched, g)
+            _all_events(xn, t + dt, P, W, mode, rigid, sched, g, at)
             acc += g[0]
         x[:] = xn
         t += dt
@@ -190,8 +193,9 @@ def _deploy(x, mode, met, P, W, dt, sched, control_dt, t_final):
     """Launch to both wings locked, one ``advance`` per control interval (the env's loop)."""
     t = 0.0
     n = 0
+    cache = new_cache()  # kept across control intervals, as the environments keep it
     while t < t_final - 1e-12:
-        t = advance(x, mode, met, t, t + control_dt, P, W, dt, sched)
+        t = advance(x, mode, met, t, t + control_dt, P, W, dt, sched, cache)
         n += 1
         if mode[0] == LOCK and mode[1] == LOCK:
             break
@@ -322,8 +326,9 @@ def bench_deployment(quick):
                 met = new_metrics()
                 t = 0.0
                 n = 0
+                cache = new_cache()
                 while t < 1.5 - 1e-12:
-                    t = advance(x, mode, met, t, t + CONTROL_DT, P, W, dt, sv)
+                    t = advance(x, mode, met, t, t + CONTROL_DT, P, W, dt, sv, cache)
                     n += 1
                     if mode[0] == LOCK and mode[1] == LOCK:
                         break

@@ -24,6 +24,7 @@ from deploy_env.envs.config import (  # noqa: F401  (make_config, validate_optio
 )
 from deploy_env.envs.observation import NOISE_ROWS, noise_std, observe_one
 from deploy_env.envs.reward import FAILURES, NPREV, TASK, reward_and_end, task_constants
+from deploy_env.physics.cache import NCACHE
 from deploy_env.physics.constraints import FREE, LOCK, MODE_ENGAGED
 from deploy_env.physics.integrator import (
     METRIC,
@@ -75,18 +76,28 @@ SCENARIO_KEYS = (
 
 # ------------------------------------------------------------------------------ compiled parts
 @njit(cache=True)
-def _observe(e, X, MODE, T, P, W, K, steps, NOISE, O):
+def _observe(e, X, MODE, T, P, W, K, steps, NOISE, O, CACHE):
     """Observation of deployment e into O[e]; the avionics set adds NOISE[e, step]."""
     k = min(steps[e], NOISE.shape[1] - 1)
     avionics = K[TASK.AVIONICS] > 0.5
     privileged = K[TASK.PRIVILEGED] > 0.5
     observe_one(
-        X[e], MODE[e], T[e], P[e], W[e], K[TASK.DEADLINE], privileged, avionics, NOISE[e, k], O[e]
+        X[e],
+        MODE[e],
+        T[e],
+        P[e],
+        W[e],
+        K[TASK.DEADLINE],
+        privileged,
+        avionics,
+        NOISE[e, k],
+        O[e],
+        CACHE[e],
     )
 
 
 @njit(cache=True)
-def _step_one(e, X, MODE, MET, T, P, W, DT, SCHED, action, K, prev, steps, NOISE, O, out):
+def _step_one(e, X, MODE, MET, T, P, W, DT, SCHED, action, K, prev, steps, NOISE, O, CACHE, out):
     """One control interval of deployment e: transmission target, integration, observation,
     reward and end (:func:`~deploy_env.envs.reward.reward_and_end`).  ``out[e]`` = (reward,
     terminated, success, failure code)."""
@@ -96,8 +107,9 @@ def _step_one(e, X, MODE, MET, T, P, W, DT, SCHED, action, K, prev, steps, NOISE
     x0 = x.copy()
     mode0 = mode.copy()
     met0 = met.copy()
-    set_transmission(x, T[e], P[e], W[e], mode, met, action != 0)
-    T[e] = advance(x, mode, met, T[e], T[e] + K[TASK.DT], P[e], W[e], DT[e], SCHED[e])
+    cache = CACHE[e]
+    set_transmission(x, T[e], P[e], W[e], mode, met, action != 0, cache)
+    T[e] = advance(x, mode, met, T[e], T[e] + K[TASK.DT], P[e], W[e], DT[e], SCHED[e], cache)
     steps[e] += 1
     diverged = False
     for i in range(x.shape[0]):
@@ -111,7 +123,7 @@ def _step_one(e, X, MODE, MET, T, P, W, DT, SCHED, action, K, prev, steps, NOISE
         mode[:] = mode0
         met[:] = met0
     o = O[e]
-    _observe(e, X, MODE, T, P, W, K, steps, NOISE, O)
+    _observe(e, X, MODE, T, P, W, K, steps, NOISE, O, CACHE)
     r, success, failure = reward_and_end(x, mode, met, T[e], K, prev[e], o, diverged)
     out[e, 0] = r
     out[e, 1] = 1.0 if (success or failure >= 0) else 0.0
@@ -121,13 +133,15 @@ def _step_one(e, X, MODE, MET, T, P, W, DT, SCHED, action, K, prev, steps, NOISE
 
 @njit(cache=True)
 def _step_or_idle(
-    e, X, MODE, MET, T, P, W, DT, SCHED, actions, active, K, prev, steps, NOISE, O, out
+    e, X, MODE, MET, T, P, W, DT, SCHED, actions, active, K, prev, steps, NOISE, O, CACHE, out
 ):
     if active[e]:
-        _step_one(e, X, MODE, MET, T, P, W, DT, SCHED, actions[e], K, prev, steps, NOISE, O, out)
+        _step_one(
+            e, X, MODE, MET, T, P, W, DT, SCHED, actions[e], K, prev, steps, NOISE, O, CACHE, out
+        )
         return
     # reset (or idle) since the last step: hand back its current observation
-    _observe(e, X, MODE, T, P, W, K, steps, NOISE, O)
+    _observe(e, X, MODE, T, P, W, K, steps, NOISE, O, CACHE)
     out[e, 0] = 0.0
     out[e, 1] = 0.0
     out[e, 2] = 0.0
@@ -135,27 +149,63 @@ def _step_or_idle(
 
 
 @njit(cache=True)
-def _step_serial(X, MODE, MET, T, P, W, DT, SCHED, actions, active, K, prev, steps, NOISE, O, out):
+def _step_serial(
+    X, MODE, MET, T, P, W, DT, SCHED, actions, active, K, prev, steps, NOISE, O, CACHE, out
+):
     for e in range(X.shape[0]):
         _step_or_idle(
-            e, X, MODE, MET, T, P, W, DT, SCHED, actions, active, K, prev, steps, NOISE, O, out
+            e,
+            X,
+            MODE,
+            MET,
+            T,
+            P,
+            W,
+            DT,
+            SCHED,
+            actions,
+            active,
+            K,
+            prev,
+            steps,
+            NOISE,
+            O,
+            CACHE,
+            out,
         )
 
 
 @njit(cache=True, parallel=True)
 def _step_parallel(
-    X, MODE, MET, T, P, W, DT, SCHED, actions, active, K, prev, steps, NOISE, O, out
+    X, MODE, MET, T, P, W, DT, SCHED, actions, active, K, prev, steps, NOISE, O, CACHE, out
 ):
     for e in prange(X.shape[0]):
         _step_or_idle(
-            e, X, MODE, MET, T, P, W, DT, SCHED, actions, active, K, prev, steps, NOISE, O, out
+            e,
+            X,
+            MODE,
+            MET,
+            T,
+            P,
+            W,
+            DT,
+            SCHED,
+            actions,
+            active,
+            K,
+            prev,
+            steps,
+            NOISE,
+            O,
+            CACHE,
+            out,
         )
 
 
 @njit(cache=True)
-def _observe_all(X, MODE, T, P, W, K, steps, NOISE, O):
+def _observe_all(X, MODE, T, P, W, K, steps, NOISE, O, CACHE):
     for e in range(X.shape[0]):
-        _observe(e, X, MODE, T, P, W, K, steps, NOISE, O)
+        _observe(e, X, MODE, T, P, W, K, steps, NOISE, O, CACHE)
 
 
 # ------------------------------------------------------------------------------ the batch
@@ -193,6 +243,8 @@ class DeploymentBatch:
         self.SCHED = np.full((n, 2), NO_ANGLE)
         self.steps = np.zeros(n, dtype=np.int64)
         self.prev = np.zeros((n, NPREV))  # what the reward remembers (reward.PREV_ROWS)
+        # each deployment's assembly cache (physics/cache.py): M and f of its last state
+        self.CACHE = np.zeros((n, NCACHE))
         self._out = np.zeros((n, 4))
         self.K = task_constants(config)
         self.scenarios: list[dict | None] = [None] * n
@@ -256,8 +308,16 @@ class DeploymentBatch:
         self.T[i] = 0.0
         self.steps[i] = 0
         self.prev[i] = 0.0
+        self.CACHE[i] = 0.0  # new parameters and wind: nothing cached holds
         resolve_contacts(
-            self.X[i], 0.0, self.P[i], self.W[i], self.MODE[i], params.rigid, self.MET[i]
+            self.X[i],
+            0.0,
+            self.P[i],
+            self.W[i],
+            self.MODE[i],
+            params.rigid,
+            self.MET[i],
+            self.CACHE[i],
         )
         scen = dict(scen)
         scen.update(
@@ -269,7 +329,20 @@ class DeploymentBatch:
         self.scenarios[i] = {k: scen[k] for k in SCENARIO_KEYS}
 
     # ---- copy (planners: branch a deployment and try another action sequence from there)
-    SLOT_ARRAYS = ("X", "MODE", "MET", "T", "P", "W", "DT", "SCHED", "steps", "prev", "NOISE")
+    SLOT_ARRAYS = (
+        "X",
+        "MODE",
+        "MET",
+        "T",
+        "P",
+        "W",
+        "DT",
+        "SCHED",
+        "steps",
+        "prev",
+        "NOISE",
+        "CACHE",
+    )
     """Every per-deployment array: a deployment is these rows and its scenario, nothing else."""
 
     def copy_slot(self, src: int, dst) -> None:
@@ -305,6 +378,7 @@ class DeploymentBatch:
             self.steps,
             self.NOISE,
             self._obs,
+            self.CACHE,
             self._out,
         )
         out = self._out
@@ -318,7 +392,16 @@ class DeploymentBatch:
 
     def observe(self) -> np.ndarray:
         _observe_all(
-            self.X, self.MODE, self.T, self.P, self.W, self.K, self.steps, self.NOISE, self._obs
+            self.X,
+            self.MODE,
+            self.T,
+            self.P,
+            self.W,
+            self.K,
+            self.steps,
+            self.NOISE,
+            self._obs,
+            self.CACHE,
         )
         return self._obs.astype(np.float32)
 

@@ -268,9 +268,10 @@ _AVIONICS_ALL = OBSERVATION_SETS["avionics"]
 
 
 @njit(cache=True)
-def observe_one(x, mode, t, P, W, deadline, privileged, avionics, noise, o):
+def observe_one(x, mode, t, P, W, deadline, privileged, avionics, noise, o, cache=None):
     """Observation of one deployment into ``o`` (the rows above, in order); ``avionics``: the
-    avionics rows, plus ``noise`` (NOISE_ROWS, observation units) on the noisy rows."""
+    avionics rows, plus ``noise`` (NOISE_ROWS, observation units) on the noisy rows.
+    ``cache``: the deployment's assembly cache (physics/cache.py), for the accelerations."""
     gamma0 = P[PARAM.GAMMA0]
     o[OBS.HINGE_ANGLE_B] = x[STATE.Q9] / gamma0
     o[OBS.HINGE_ANGLE_C] = x[STATE.Q9 + 1] / gamma0
@@ -303,7 +304,7 @@ def observe_one(x, mode, t, P, W, deadline, privileged, avionics, noise, o):
         o[OBS.ELASTIC_RATE_C] = x[STATE.U + SPEED.U7 + 1] / SCALE.ELASTIC_RATE_C
     if avionics:
         r = np.empty(7)
-        avionics_quantities(x, mode, t, P, W, r)
+        avionics_quantities(x, mode, t, P, W, r, cache)
         for j in range(7):
             o[AVI.AIRSPEED + j] = r[j] / SCALE_AVI[j]
         for j in range(NOISY.shape[0]):
@@ -311,7 +312,7 @@ def observe_one(x, mode, t, P, W, deadline, privileged, avionics, noise, o):
 
 
 @njit(cache=True)
-def avionics_quantities(x, mode, t, P, W, r):
+def avionics_quantities(x, mode, t, P, W, r, cache=None):
     """The avionics rows' quantities (noise-free, SI) into r (7): airspeed, alpha, beta at the
     nose probe, the transmission's torque on hinge B, the specific force at A* in A.
 
@@ -337,7 +338,7 @@ def avionics_quantities(x, mode, t, P, W, r):
     r[2] = math.asin(max(-1.0, min(1.0, V[1] / speed))) if speed > 0.0 else 0.0
     # the transmission's torque and the accelerations (the integrator's, in this mode)
     udot = np.empty(NU)
-    r[3] = accelerations_and_torque(x, t, P, W, mode, P[PARAM.RIGID] > 0.5, udot)
+    r[3] = accelerations_and_torque(x, t, P, W, mode, P[PARAM.RIGID] > 0.5, udot, cache)
     g = P[PARAM.G] * P[PARAM.GRAV_ON]
     r[4] = udot[SPEED.V] + w[1] * v[2] - w[2] * v[1] - C[2, 0] * g
     r[5] = udot[SPEED.V + 1] + w[2] * v[0] - w[0] * v[2] - C[2, 1] * g

@@ -16,6 +16,10 @@ from deploy_env.physics.params import PARAM
 
 SURFACE_BLEND = 0.02  # relative width of the smooth maximum of r^2 and a^2 (1.4 % at r = a)
 WAKE_EDGE = 0.03  # width of the wake's edges (the separated shear layers), in body radii
+# exp(-t) < 2^-53 for t >= 37: then 1 + exp(-t) rounds to 1 and t + log1p(exp(-t)) to t, so
+# the edges and the smooth maximum are exactly 1 and t there without calling exp (no number
+# changes; most strips lie far outside the body and its wake)
+SATURATED = 37.0
 
 
 @njit(cache=True, inline="always")
@@ -23,6 +27,8 @@ def _logistic(t):
     """1 / (1 + exp(-t)): a smooth (C-infinity) edge, so that RK4 keeps its order."""
     if t < -50.0:
         return 0.0
+    if t >= SATURATED:
+        return 1.0
     return 1.0 / (1.0 + math.exp(-t))
 
 
@@ -49,7 +55,12 @@ def body_crossflow_perturbation(P, xs, ys, zs, v, w, wA, radius, half_length):
     # k = a^2 / r^2 outside the body; a bent stowed wing may dip inside r = a, where the surface
     # value k = 1 holds: a smooth maximum of r^2 and a^2 (softplus, width SURFACE_BLEND a^2)
     t = (r2 - a2) / (SURFACE_BLEND * a2)
-    soft = t + math.log1p(math.exp(-t)) if t > 0.0 else math.log1p(math.exp(t))
+    if t >= SATURATED:
+        soft = t
+    elif t > 0.0:
+        soft = t + math.log1p(math.exp(-t))
+    else:
+        soft = math.log1p(math.exp(t))
     k = a2 / (a2 + SURFACE_BLEND * a2 * soft)
     ut = (-zs * uy + ys * uz) / r2  # (U . t) / r with t = (-z, y) / r
     dy = -k * ut * zs
@@ -61,8 +72,10 @@ def body_crossflow_perturbation(P, xs, ys, zs, v, w, wA, radius, half_length):
         down = (ys * uy + zs * uz) / un  # along the cross-flow, from the axis
         lateral = abs(ys * uz - zs * uy) / un
         edge = WAKE_EDGE * radius
-        inside = _logistic(down / edge) * _logistic((P[PARAM.WAKE_LEN] - down) / (2.0 * edge))
-        inside *= _logistic((radius - lateral) / edge)
+        inside = _logistic(down / edge)  # (a product of edges >= 0: once 0, it stays 0)
+        if inside > 0.0:
+            inside *= _logistic((P[PARAM.WAKE_LEN] - down) / (2.0 * edge))
+            inside *= _logistic((radius - lateral) / edge)
         if inside > 1e-12:
             ux = wA[0] - v[0]  # axial air velocity: < 0 when the nose leads
             lead = half_length - xs if ux <= 0.0 else xs + half_length

@@ -26,7 +26,7 @@ import math
 import numpy as np
 from numba import njit
 
-from deploy_env.physics.dynamics import mass_matrix_and_forces_into
+from deploy_env.physics.cache import assembled, new_cache
 from deploy_env.physics.params import PARAM
 from deploy_env.physics.state import NU, SPEED, STATE
 
@@ -175,32 +175,34 @@ def constrained_solve(M, rhs, n0, h, nh, out, A, y):
 
 
 @njit(cache=True)
-def _assemble_and_solve(x, t, P, W, mode, rigid, udot):
-    """M and f (with the slipping clutch's friction) at (x, t), and u' in ``mode`` into
-    ``udot``; returns (M, f)."""
-    buf = np.empty(2 * NU * NU + 2 * NU + 4)
-    M = buf[0 : NU * NU].reshape((NU, NU))
-    A = buf[NU * NU : 2 * NU * NU].reshape((NU, NU))
-    f = buf[2 * NU * NU : 2 * NU * NU + NU]
-    y = buf[2 * NU * NU + NU : 2 * NU * NU + 2 * NU]
-    h = buf[2 * NU * NU + 2 * NU :].reshape((2, 2))
-    mass_matrix_and_forces_into(x, t, P, W, M, f)
-    add_clutch_friction(mode, P, f)
+def solve_in_mode(M, f, P, mode, rigid, udot):
+    """u' = C (C^T M C)^-1 C^T f in ``mode`` into ``udot``, f with the slipping clutch's
+    friction added (f itself is not changed)."""
+    buf = np.empty(NU * NU + 2 * NU + 4)
+    A = buf[0 : NU * NU].reshape((NU, NU))
+    fm = buf[NU * NU : NU * NU + NU]
+    y = buf[NU * NU + NU : NU * NU + 2 * NU]
+    h = buf[NU * NU + 2 * NU :].reshape((2, 2))
+    for i in range(NU):
+        fm[i] = f[i]
+    add_clutch_friction(mode, P, fm)
     nh = hinge_columns(mode, h)
-    constrained_solve(M, f, 6 if rigid else 8, h, nh, udot, A, y)
-    return M, f
+    constrained_solve(M, fm, 6 if rigid else 8, h, nh, udot, A, y)
 
 
 @njit(cache=True)
-def accelerations(x, t, P, W, mode, rigid, udot):
-    """u' in the given mode at (x, t)."""
-    _assemble_and_solve(x, t, P, W, mode, rigid, udot)
+def accelerations(x, t, P, W, mode, rigid, udot, cache=None):
+    """u' in the given mode at (x, t); M and f from the assembly ``cache`` (cache.py)."""
+    if cache is None:
+        cache = new_cache()
+    M, f = assembled(x, t, P, W, cache)
+    solve_in_mode(M, f, P, mode, rigid, udot)
 
 
 @njit(cache=True)
-def transmission_torque(x, t, P, W, mode, rigid):
-    """Torque the sticking transmission applies to hinge 9 (hinge 10 gets its negative): the
-    Lagrange multiplier of u10 - u9 = 0, from the residual r = M u' - f of the constrained
+def torque_in_mode(M, f, P, mode, rigid):
+    """The sticking transmission's torque on hinge 9 (hinge 10 gets its negative) from M and f:
+    the Lagrange multiplier of u10 - u9 = 0, from the residual r = M u' - f of the constrained
     solve (r_9 = -r_10 with both hinges free, Eq. 6).  With one hinge on its stop or lock the
     transmission alone holds the other: T = r_9 (B free) or -r_10 (C free); 0 when neither is
     free or the transmission does not stick."""
@@ -208,17 +210,21 @@ def transmission_torque(x, t, P, W, mode, rigid):
     free_c = mode[1] == FREE
     if mode[MODE_ENGAGED] != TRANS_STICK or not (free_b or free_c):
         return 0.0
-    buf = np.empty(2 * NU * NU + 3 * NU + 4)
-    M = buf[0 : NU * NU].reshape((NU, NU))
-    A = buf[NU * NU : 2 * NU * NU].reshape((NU, NU))
-    f = buf[2 * NU * NU : 2 * NU * NU + NU]
-    y = buf[2 * NU * NU + NU : 2 * NU * NU + 2 * NU]
-    udot = buf[2 * NU * NU + 2 * NU : 2 * NU * NU + 3 * NU]
-    h = buf[2 * NU * NU + 3 * NU :].reshape((2, 2))
-    mass_matrix_and_forces_into(x, t, P, W, M, f)
-    nh = hinge_columns(mode, h)
-    constrained_solve(M, f, 6 if rigid else 8, h, nh, udot, A, y)
+    udot = np.empty(NU)
+    solve_in_mode(M, f, P, mode, rigid, udot)
     return _hinge_reaction(M, f, udot, free_b)
+
+
+@njit(cache=True)
+def transmission_torque(x, t, P, W, mode, rigid, cache=None):
+    """:func:`torque_in_mode` at (x, t), M and f from the assembly ``cache``."""
+    if cache is None:
+        cache = new_cache()
+    free_b = mode[0] == FREE
+    if mode[MODE_ENGAGED] != TRANS_STICK or not (free_b or mode[1] == FREE):
+        return 0.0
+    M, f = assembled(x, t, P, W, cache)
+    return torque_in_mode(M, f, P, mode, rigid)
 
 
 @njit(cache=True)
@@ -233,7 +239,7 @@ def _hinge_reaction(M, f, udot, free_b):
 
 
 @njit(cache=True)
-def accelerations_and_torque(x, t, P, W, mode, rigid, udot):
+def accelerations_and_torque(x, t, P, W, mode, rigid, udot, cache=None):
     """u' in ``mode`` into ``udot`` (as :func:`accelerations`) and the torque the transmission
     applies to hinge 9 (hinge 10 gets its negative), from one assembly of M and f.
 
@@ -241,7 +247,10 @@ def accelerations_and_torque(x, t, P, W, mode, rigid, udot):
     slipping: the kinetic torque -T_k sgn(u9 - u10); released, or sticking with neither hinge
     free (both held: the transmission is redundant with the locks and stops and is taken to
     carry nothing): 0."""
-    M, f = _assemble_and_solve(x, t, P, W, mode, rigid, udot)
+    if cache is None:
+        cache = new_cache()
+    M, f = assembled(x, t, P, W, cache)
+    solve_in_mode(M, f, P, mode, rigid, udot)
     s = slip_sign(mode)
     if s != 0.0:
         return -P[PARAM.TRANS_KINETIC] * s
@@ -252,17 +261,17 @@ def accelerations_and_torque(x, t, P, W, mode, rigid, udot):
 
 
 @njit(cache=True)
-def impose(x, t, P, W, mode, rigid, J):
+def impose(x, t, P, W, mode, rigid, J, cache=None):
     """Project x's speeds onto the allowed set of ``mode`` (plastic impact); J = M (u+ - u-)."""
-    buf = np.empty(2 * NU * NU + 4 * NU + 4)
-    M = buf[0 : NU * NU].reshape((NU, NU))
-    A = buf[NU * NU : 2 * NU * NU].reshape((NU, NU))
-    f = buf[2 * NU * NU : 2 * NU * NU + NU]
-    y = buf[2 * NU * NU + NU : 2 * NU * NU + 2 * NU]
-    Mu = buf[2 * NU * NU + 2 * NU : 2 * NU * NU + 3 * NU]
-    up = buf[2 * NU * NU + 3 * NU : 2 * NU * NU + 4 * NU]
-    h = buf[2 * NU * NU + 4 * NU :].reshape((2, 2))
-    mass_matrix_and_forces_into(x, t, P, W, M, f)
+    if cache is None:
+        cache = new_cache()
+    buf = np.empty(NU * NU + 4 * NU + 4)
+    A = buf[0 : NU * NU].reshape((NU, NU))
+    y = buf[NU * NU : NU * NU + NU]
+    Mu = buf[NU * NU + NU : NU * NU + 2 * NU]
+    up = buf[NU * NU + 2 * NU : NU * NU + 3 * NU]
+    h = buf[NU * NU + 4 * NU :].reshape((2, 2))
+    M, _ = assembled(x, t, P, W, cache)
     nh = hinge_columns(mode, h)
     for i in range(NU):
         s = 0.0
@@ -280,18 +289,18 @@ def impose(x, t, P, W, mode, rigid, J):
 
 
 @njit(cache=True)
-def impose_seating(x, t, P, W, mode, rigid, J, arrest):
+def impose_seating(x, t, P, W, mode, rigid, J, arrest, cache=None):
     """``impose`` for an impact that seats elastic wings on a stop (bit 1 of ``arrest``: B,
     bit 2: C): during the impact their elastic speeds are held too (u7 = 0 for B), so the wing
     is stopped as a whole (docs/MODEL.md, "Stiff-wing locks"); after it they are free again
     (a relaxation, Eq. 8: no jump).  Rigid wings or ``arrest = 0``: exactly ``impose``."""
+    if cache is None:
+        cache = new_cache()
     if rigid or arrest == 0:
-        impose(x, t, P, W, mode, rigid, J)
+        impose(x, t, P, W, mode, rigid, J, cache)
         return
-    M = np.empty((NU, NU))
-    f = np.empty(NU)
     C = np.empty((NU, NU))
-    mass_matrix_and_forces_into(x, t, P, W, M, f)
+    M, _ = assembled(x, t, P, W, cache)
     m = _seating_basis(mode, rigid, arrest, C)
     Mu = M @ x[STATE.U : STATE.U + NU]
     Cm = C[:, :m].copy()
@@ -302,7 +311,7 @@ def impose_seating(x, t, P, W, mode, rigid, J, arrest):
 
 
 @njit(cache=True)
-def stop_release_acceleration(x, t, P, W, mode, rigid, wing):
+def stop_release_acceleration(x, t, P, W, mode, rigid, wing, cache=None):
     """u' of hinge ``wing`` if its fold-back stop (and, when sticking, its partner's) let go.
 
     A sticking clutch of finite capacity T_s in the trial slips if it would have to pass
@@ -310,13 +319,15 @@ def stop_release_acceleration(x, t, P, W, mode, rigid, wing):
     partner that is itself held (locked, or on its stop), u' = 0; the function is then
     abs(T) - T_s < 0 if slipping would open the wing (so that its crossing is the release),
     -1 otherwise."""
+    if cache is None:
+        cache = new_cache()
     trial = mode.copy()
     trial[wing] = FREE
     if mode[MODE_ENGAGED] == TRANS_STICK and trial[1 - wing] == STOP:
         trial[1 - wing] = FREE
     cap = P[PARAM.TRANS_CAP]
     if trial[MODE_ENGAGED] == TRANS_STICK and cap < math.inf:
-        torque = transmission_torque(x, t, P, W, trial, rigid)
+        torque = transmission_torque(x, t, P, W, trial, rigid, cache)
         if abs(torque) >= cap:
             trial[MODE_ENGAGED] = TRANS_SLIP_NEG if torque > 0.0 else TRANS_SLIP_POS
         elif trial[1 - wing] != FREE:
@@ -324,5 +335,5 @@ def stop_release_acceleration(x, t, P, W, mode, rigid, wing):
             opens = torque < 0.0 if wing == 0 else torque > 0.0
             return abs(torque) - cap if opens else -1.0
     udot = np.empty(NU)
-    accelerations(x, t, P, W, trial, rigid, udot)
+    accelerations(x, t, P, W, trial, rigid, udot, cache)
     return udot[SPEED.U9 + wing]

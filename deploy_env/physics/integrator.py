@@ -48,6 +48,7 @@ import numpy as np
 from numba import njit, prange
 
 from deploy_env.layout import packed_layout
+from deploy_env.physics.cache import CACHE, NCACHE, clear, new_cache
 from deploy_env.physics.constraints import (
     FREE,
     LOCK,
@@ -103,6 +104,7 @@ METRIC, NMET = packed_layout("METRIC", METRIC_ROWS)
 LOCK_TOL = 1e-9  # rad: a second wing this close to gamma0 locks in the same event
 TIME_TOL = 1e-12  # s: bracket width of the located event time
 STOP_TOL = 1e-14  # rad: a free wing starting on its stop is caught once q < -STOP_TOL
+TURN_MARGIN = 1e-2  # rad: slack of the bound on a hinge angle's turn inside one sub-step
 
 
 def new_metrics() -> np.ndarray:
@@ -117,8 +119,12 @@ def new_metrics() -> np.ndarray:
 
 
 @njit(cache=True)
-def derivative(x, t, P, W, mode, rigid, xd):
-    """x' in ``mode``: kinematics (position, quaternion, q7..q10) and u' from the constraints."""
+def derivative(x, t, P, W, mode, rigid, xd, cache=None):
+    """x' in ``mode``: kinematics (position, quaternion, q7..q10) and u' from the constraints;
+    M and f from the assembly ``cache`` (cache.py: reused if it holds (x, t), else assembled
+    there)."""
+    if cache is None:
+        cache = new_cache()
     qw, qx, qy, qz = x[3], x[4], x[5], x[6]
     n2 = qw * qw + qx * qx + qy * qy + qz * qz
     v0, v1, v2 = x[STATE.U], x[STATE.U + SPEED.V + 1], x[STATE.U + SPEED.V + 2]
@@ -145,37 +151,48 @@ def derivative(x, t, P, W, mode, rigid, xd):
     xd[6] = 0.5 * (qw * wz + qx * wy - qy * wx)
     for i in range(4):
         xd[7 + i] = x[STATE.U + SPEED.U7 + i]
-    accelerations(x, t, P, W, mode, rigid, xd[STATE.U :])
+    accelerations(x, t, P, W, mode, rigid, xd[STATE.U :], cache)
 
 
 @njit(cache=True)
-def rk4_step(x, t, h, P, W, mode, rigid, out):
+def rk4_step(x, t, h, P, W, mode, rigid, out, cache=None):
     """One classical RK4 step of length h from (x, t) into out; quaternion renormalised.
 
     Returns the work the slipping clutch dissipates over the step, T_k s (u9 - u10) integrated
     with the same RK4 weights (the quadrature of the augmented state W' = T_k abs(u9 - u10)),
-    0 when it does not slip."""
-    buf = np.empty(5 * NX)
-    k1 = buf[0:NX]
-    k2 = buf[NX : 2 * NX]
-    k3 = buf[2 * NX : 3 * NX]
-    k4 = buf[3 * NX : 4 * NX]
-    y = buf[4 * NX : 5 * NX]
+    0 when it does not slip.  ``cache``: the assembly cache of (x, t) (cache.py)."""
+    if cache is None:
+        cache = new_cache()
+    k1 = np.empty(NX)
+    derivative(x, t, P, W, mode, rigid, k1, cache)
+    return rk4_from_k1(x, t, h, P, W, mode, rigid, k1, out)
+
+
+@njit(cache=True)
+def rk4_from_k1(x, t, h, P, W, mode, rigid, k1, out):
+    """:func:`rk4_step` given its first stage k1 = x'(x, t): every step that starts at (x, t),
+    the full sub-step and each partial step of an event's location, shares it."""
+    buf = np.empty(4 * NX + NCACHE)
+    k2 = buf[0:NX]
+    k3 = buf[NX : 2 * NX]
+    k4 = buf[2 * NX : 3 * NX]
+    y = buf[3 * NX : 4 * NX]
+    stage = buf[4 * NX :]  # the stages' states are new each time: their own cache
+    clear(stage)
     i9 = STATE.U + SPEED.U9
     rel = x[i9] - x[i9 + 1]
-    derivative(x, t, P, W, mode, rigid, k1)
     for i in range(NX):
         y[i] = x[i] + 0.5 * h * k1[i]
     rel += 2.0 * (y[i9] - y[i9 + 1])
-    derivative(y, t + 0.5 * h, P, W, mode, rigid, k2)
+    derivative(y, t + 0.5 * h, P, W, mode, rigid, k2, stage)
     for i in range(NX):
         y[i] = x[i] + 0.5 * h * k2[i]
     rel += 2.0 * (y[i9] - y[i9 + 1])
-    derivative(y, t + 0.5 * h, P, W, mode, rigid, k3)
+    derivative(y, t + 0.5 * h, P, W, mode, rigid, k3, stage)
     for i in range(NX):
         y[i] = x[i] + h * k3[i]
     rel += y[i9] - y[i9 + 1]
-    derivative(y, t + h, P, W, mode, rigid, k4)
+    derivative(y, t + h, P, W, mode, rigid, k4, stage)
     h6 = h / 6.0
     for i in range(NX):
         out[i] = x[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
@@ -189,8 +206,11 @@ def rk4_step(x, t, h, P, W, mode, rigid, out):
 
 
 @njit(cache=True)
-def event_function(k, x, t, P, W, mode, rigid, sched):
-    """Value of event function k at (x, t); an inactive event returns -1."""
+def event_function(k, x, t, P, W, mode, rigid, sched, cache=None):
+    """Value of event function k at (x, t); an inactive event returns -1.  The clutch's and
+    the stops' functions take M and f from the assembly ``cache`` of (x, t)."""
+    if cache is None:
+        cache = new_cache()
     gamma0 = P[PARAM.GAMMA0]
     if k < EV_STOP:
         if mode[k - EV_LOCK] == FREE:
@@ -204,7 +224,7 @@ def event_function(k, x, t, P, W, mode, rigid, sched):
     if k < EV_RELEASE:
         i = k - EV_LEAVE_STOP
         if mode[i] == STOP:
-            return stop_release_acceleration(x, t, P, W, mode, rigid, i)
+            return stop_release_acceleration(x, t, P, W, mode, rigid, i, cache)
         return -1.0
     mean_q = 0.5 * (x[STATE.Q9] + x[STATE.Q9 + 1])
     if k == EV_RELEASE:
@@ -222,7 +242,7 @@ def event_function(k, x, t, P, W, mode, rigid, sched):
         if mode[MODE_ENGAGED] == TRANS_STICK and (mode[0] == FREE or mode[1] == FREE):
             cap = P[PARAM.TRANS_CAP]
             if cap < math.inf:
-                return abs(transmission_torque(x, t, P, W, mode, rigid)) - cap
+                return abs(transmission_torque(x, t, P, W, mode, rigid, cache)) - cap
         return -1.0
     s = slip_sign(mode)
     if s != 0.0:
@@ -231,9 +251,10 @@ def event_function(k, x, t, P, W, mode, rigid, sched):
 
 
 @njit(cache=True)
-def _all_events(x, t, P, W, mode, rigid, sched, g):
+def _all_events(x, t, P, W, mode, rigid, sched, g, cache):
+    """Every event function at (x, t) into g (the assembly ``cache`` of (x, t) shared)."""
     for k in range(NE):
-        g[k] = event_function(k, x, t, P, W, mode, rigid, sched)
+        g[k] = event_function(k, x, t, P, W, mode, rigid, sched, cache)
 
 
 @njit(cache=True)
@@ -248,28 +269,30 @@ def _angle_event_rate(k, x):
 
 
 @njit(cache=True)
-def _locate(k, x, t, h, ga, gb, P, W, mode, rigid, sched, turn):
+def _locate(k, x, t, h, ga, gb, P, W, mode, rigid, sched, turn, k1):
     """Illinois regula falsi for the crossing of event k in (0, h]; returns the right end.
 
     ``turn``: the function is minus the rate of hinge-angle event k (``_angle_event_rate``),
-    whose crossing is the turning point (maximum) of that event function."""
+    whose crossing is the turning point (maximum) of that event function.  ``k1``: x'(x, t),
+    the first stage of every partial step."""
     a = 0.0
     b = h
     fa = ga
     fb = gb
     side = 0
     y = np.empty(NX)
+    at_y = new_cache()
     for _ in range(100):
         if b - a <= TIME_TOL:
             break
         c = (a * fb - b * fa) / (fb - fa)
         if not (c > a and c < b):
             c = 0.5 * (a + b)
-        rk4_step(x, t, c, P, W, mode, rigid, y)
+        rk4_from_k1(x, t, c, P, W, mode, rigid, k1, y)
         if turn:
             fc = -_angle_event_rate(k, y)
         else:
-            fc = event_function(k, y, t + c, P, W, mode, rigid, sched)
+            fc = event_function(k, y, t + c, P, W, mode, rigid, sched, at_y)
         if fc >= 0.0:
             b = c
             fb = fc
@@ -286,7 +309,7 @@ def _locate(k, x, t, h, ga, gb, P, W, mode, rigid, sched, turn):
 
 
 @njit(cache=True)
-def _hidden_angle_crossing(k, x, xn, t, h, g0k, P, W, mode, rigid, sched):
+def _hidden_angle_crossing(k, x, xn, t, h, g0k, P, W, mode, rigid, sched, k1):
     """The crossing of hinge-angle event k (LOCK or STOP of a free hinge) that the sub-step's
     ends do not show: q_i passes its stop (or gamma0) and turns back inside (0, h), so the event
     function is < 0 at both ends.  Its rate turning from > 0 to < 0 brackets its maximum; if
@@ -301,29 +324,40 @@ def _hidden_angle_crossing(k, x, xn, t, h, g0k, P, W, mode, rigid, sched):
     r1 = _angle_event_rate(k, xn)
     if not (r0 > 0.0 and r1 < 0.0):
         return -1.0
-    t_max = _locate(k, x, t, h, -r0, -r1, P, W, mode, rigid, sched, True)
+    # far from the crossing, the turn cannot reach it: over the step the function rises above
+    # its larger end value by less than h (|r0| + |r1|) + h^2 |g''(0)| (a Taylor bound with a
+    # factor of two on each term) plus TURN_MARGIN for the higher terms; then there is no
+    # crossing, and the located maximum (9-17 partial steps) would show the same
+    g1k = event_function(k, xn, t + h, P, W, mode, rigid, sched, new_cache())
+    accel = k1[STATE.U + SPEED.U9 + wing]
+    reach = h * (r0 - r1) + h * h * abs(accel) + TURN_MARGIN
+    if max(g0k, g1k) + reach < 0.0:
+        return -1.0
+    t_max = _locate(k, x, t, h, -r0, -r1, P, W, mode, rigid, sched, True, k1)
     y = np.empty(NX)
-    rk4_step(x, t, t_max, P, W, mode, rigid, y)
-    g_max = event_function(k, y, t + t_max, P, W, mode, rigid, sched)
+    rk4_from_k1(x, t, t_max, P, W, mode, rigid, k1, y)
+    g_max = event_function(k, y, t + t_max, P, W, mode, rigid, sched, new_cache())
     if g_max < 0.0:
         return -1.0
-    return _locate(k, x, t, t_max, g0k, g_max, P, W, mode, rigid, sched, False)
+    return _locate(k, x, t, t_max, g0k, g_max, P, W, mode, rigid, sched, False, k1)
 
 
 @njit(cache=True)
-def _earliest_crossing(first, th, x, t, g0, g1, P, W, mode, rigid, sched):
+def _earliest_crossing(first, th, x, t, g0, g1, P, W, mode, rigid, sched, k1):
     """The step is cut at th for event ``first``; an event function that is < 0 at both ends of
     the sub-step but >= 0 at th crossed unseen before th (and turned back): it comes first.
     Located on (0, th] and repeated until no function has crossed before the cut."""
     y = np.empty(NX)
     g = np.empty(NE)
+    at_y = new_cache()
     for _ in range(NE):
-        rk4_step(x, t, th, P, W, mode, rigid, y)
-        _all_events(y, t + th, P, W, mode, rigid, sched, g)
+        rk4_from_k1(x, t, th, P, W, mode, rigid, k1, y)
+        clear(at_y)
+        _all_events(y, t + th, P, W, mode, rigid, sched, g, at_y)
         earlier = False
         for k in range(NE):
             if k != first and g0[k] < 0.0 and g1[k] < 0.0 and g[k] >= 0.0:
-                tk = _locate(k, x, t, th, g0[k], g[k], P, W, mode, rigid, sched, False)
+                tk = _locate(k, x, t, th, g0[k], g[k], P, W, mode, rigid, sched, False, k1)
                 if tk < th:
                     first = k
                     th = tk
@@ -377,17 +411,17 @@ def _clutch_from_rates(x, t, mode, met):
 
 
 @njit(cache=True)
-def _impact(x, t, P, W, mode, rigid, met, J, seated):
+def _impact(x, t, P, W, mode, rigid, met, J, seated, cache):
     """Plastic impact into ``mode`` (J = M (u+ - u-)), seating the elastic wings in ``seated``
     (bit 1: B, bit 2: C; docs/MODEL.md 3.1).  A clutch of finite torque passes no impulse: the
     projection treats it as free, then it sticks or slips by the new rates."""
     if mode[MODE_ENGAGED] != TRANS_OFF and _finite_clutch(P):
         trial = mode.copy()
         trial[MODE_ENGAGED] = TRANS_SLIP_POS  # any slipping state: hinges independent
-        impose_seating(x, t, P, W, trial, rigid, J, seated)
+        impose_seating(x, t, P, W, trial, rigid, J, seated, cache)
         _clutch_from_rates(x, t, mode, met)
     else:
-        impose_seating(x, t, P, W, mode, rigid, J, seated)
+        impose_seating(x, t, P, W, mode, rigid, J, seated, cache)
 
 
 @njit(cache=True)
@@ -397,7 +431,7 @@ def _seated(P, wings):
 
 
 @njit(cache=True)
-def _resolve_clutch(x, t, P, W, mode, rigid, met):
+def _resolve_clutch(x, t, P, W, mode, rigid, met, cache):
     """Make a clutch of finite capacity T_s consistent; returns True if the mode changed.
 
     Sticking: it slips once abs(T) >= T_s (T its torque on hinge 9, the multiplier of
@@ -413,7 +447,7 @@ def _resolve_clutch(x, t, P, W, mode, rigid, met):
     if tr == TRANS_STICK:
         if not free_any:
             return False
-        torque = transmission_torque(x, t, P, W, mode, rigid)
+        torque = transmission_torque(x, t, P, W, mode, rigid, cache)
         if abs(torque) >= cap:
             mode[MODE_ENGAGED] = TRANS_SLIP_NEG if torque > 0.0 else TRANS_SLIP_POS
             _count_switch(t, tr, mode[MODE_ENGAGED], met)
@@ -425,10 +459,10 @@ def _resolve_clutch(x, t, P, W, mode, rigid, met):
     mode[MODE_ENGAGED] = TRANS_STICK
     if rel != 0.0:
         J = np.empty(NU)
-        impose(x, t, P, W, mode, rigid, J)
+        impose(x, t, P, W, mode, rigid, J, cache)
         met[METRIC.TRANS_IMPULSE] += abs(J[SPEED.U9]) if mode[0] == FREE else abs(J[SPEED.U9 + 1])
     if free_any:
-        torque = transmission_torque(x, t, P, W, mode, rigid)
+        torque = transmission_torque(x, t, P, W, mode, rigid, cache)
         if abs(torque) >= cap:
             mode[MODE_ENGAGED] = TRANS_SLIP_NEG if torque > 0.0 else TRANS_SLIP_POS
     if mode[MODE_ENGAGED] == tr:
@@ -438,9 +472,11 @@ def _resolve_clutch(x, t, P, W, mode, rigid, met):
 
 
 @njit(cache=True)
-def set_transmission(x, t, P, W, mode, met, engaged):
+def set_transmission(x, t, P, W, mode, met, engaged, cache=None):
     """Engage (impulsive if u9 != u10: J9 = -J10; a clutch of finite capacity slips instead)
     or release (no jump) the transmission."""
+    if cache is None:
+        cache = new_cache()
     rigid = P[PARAM.RIGID] > 0.5
     if engaged == (mode[MODE_ENGAGED] != 0):
         return
@@ -449,27 +485,27 @@ def set_transmission(x, t, P, W, mode, met, engaged):
         if met[METRIC.T_RELEASE] < 0.0:
             met[METRIC.T_RELEASE] = t
             met[METRIC.Q_RELEASE] = 0.5 * (x[STATE.Q9] + x[STATE.Q9 + 1])
-        resolve_contacts(x, t, P, W, mode, rigid, met)
+        resolve_contacts(x, t, P, W, mode, rigid, met, cache)
         return
     if _finite_clutch(P):
         _clutch_from_rates(x, t, mode, met)
-        resolve_contacts(x, t, P, W, mode, rigid, met)
+        resolve_contacts(x, t, P, W, mode, rigid, met, cache)
         return
     mode[MODE_ENGAGED] = TRANS_STICK
     J = np.empty(NU)
     du = abs(x[STATE.U + SPEED.U9] - x[STATE.U + SPEED.U9 + 1])
-    impose(x, t, P, W, mode, rigid, J)
+    impose(x, t, P, W, mode, rigid, J, cache)
     if du > 0.0:
         met[METRIC.N_ENGAGE] += 1.0
     if mode[0] == FREE:
         met[METRIC.TRANS_IMPULSE] += abs(J[SPEED.U9])
     else:
         met[METRIC.TRANS_IMPULSE] += abs(J[SPEED.U9 + 1])
-    resolve_contacts(x, t, P, W, mode, rigid, met)
+    resolve_contacts(x, t, P, W, mode, rigid, met, cache)
 
 
 @njit(cache=True)
-def _stop_wing(x, t, P, W, mode, rigid, met, i):
+def _stop_wing(x, t, P, W, mode, rigid, met, i, cache):
     """Plastic impact of wing i on its fold-back stop at q = 0; with the transmission engaged
     the other wing is stopped through it (that impulse counts as transmission impulse); a
     clutch of finite capacity lets it go on and slips."""
@@ -477,29 +513,31 @@ def _stop_wing(x, t, P, W, mode, rigid, met, i):
     mode[i] = STOP
     x[STATE.Q9 + i] = 0.0
     clamps = mode[MODE_ENGAGED] != TRANS_OFF and not _finite_clutch(P)
-    _impact(x, t, P, W, mode, rigid, met, J, _seated(P, 1 << i))
+    _impact(x, t, P, W, mode, rigid, met, J, _seated(P, 1 << i), cache)
     met[METRIC.STOP_IMPULSE] += abs(J[SPEED.U9 + i])
     if clamps:
         met[METRIC.TRANS_IMPULSE] += abs(J[SPEED.U9 + 1 - i])
 
 
 @njit(cache=True)
-def resolve_contacts(x, t, P, W, mode, rigid, met):
+def resolve_contacts(x, t, P, W, mode, rigid, met, cache=None):
     """Make the fold-back stops consistent: a free wing at q <= 0 pushed inward is stopped;
     a stopped wing pulled outward is let go.  Called after every event and at launch."""
+    if cache is None:
+        cache = new_cache()
     udot = np.empty(NU)
     for _ in range(6):
-        changed = _resolve_clutch(x, t, P, W, mode, rigid, met)
+        changed = _resolve_clutch(x, t, P, W, mode, rigid, met, cache)
         for i in range(2):
             q = x[STATE.Q9 + i]
             u = x[STATE.U + SPEED.U9 + i]
             if mode[i] == FREE and q <= 0.0 and u <= 0.0:
-                accelerations(x, t, P, W, mode, rigid, udot)
+                accelerations(x, t, P, W, mode, rigid, udot, cache)
                 if u < 0.0 or udot[SPEED.U9 + i] < 0.0:
-                    _stop_wing(x, t, P, W, mode, rigid, met, i)
+                    _stop_wing(x, t, P, W, mode, rigid, met, i, cache)
                     changed = True
             elif mode[i] == STOP:
-                if stop_release_acceleration(x, t, P, W, mode, rigid, i) > 0.0:
+                if stop_release_acceleration(x, t, P, W, mode, rigid, i, cache) > 0.0:
                     mode[i] = FREE
                     if mode[MODE_ENGAGED] == TRANS_STICK and mode[1 - i] == STOP:
                         mode[1 - i] = FREE
@@ -509,7 +547,11 @@ def resolve_contacts(x, t, P, W, mode, rigid, met):
 
 
 @njit(cache=True)
-def _apply_event(k, x, t, P, W, mode, rigid, met):
+def _apply_event(k, x, t, P, W, mode, rigid, met, cache=None):
+    """Apply event k at (x, t): the impact, stop, release, engagement or clutch switch, then
+    make the contacts consistent."""
+    if cache is None:
+        cache = new_cache()
     gamma0 = P[PARAM.GAMMA0]
     J = np.empty(NU)
     if k < EV_STOP:
@@ -525,7 +567,7 @@ def _apply_event(k, x, t, P, W, mode, rigid, met):
                 mode[i] = LOCK
                 x[STATE.Q9 + i] = gamma0
                 seated |= 1 << i
-        _impact(x, t, P, W, mode, rigid, met, J, _seated(P, seated))
+        _impact(x, t, P, W, mode, rigid, met, J, _seated(P, seated), cache)
         for i in range(2):
             if locking[i]:
                 impulse = J[SPEED.U9 + i]
@@ -537,30 +579,36 @@ def _apply_event(k, x, t, P, W, mode, rigid, met):
                 met[METRIC.T_B + i] = t
                 met[METRIC.I_B + i] = impulse
     elif k < EV_LEAVE_STOP:
-        _stop_wing(x, t, P, W, mode, rigid, met, k - EV_STOP)
+        _stop_wing(x, t, P, W, mode, rigid, met, k - EV_STOP, cache)
     elif k < EV_RELEASE:
         i = k - EV_LEAVE_STOP
         mode[i] = FREE
         if mode[MODE_ENGAGED] == TRANS_STICK and mode[1 - i] == STOP:
             mode[1 - i] = FREE
     elif k == EV_RELEASE:
-        set_transmission(x, t, P, W, mode, met, False)
+        set_transmission(x, t, P, W, mode, met, False, cache)
     elif k == EV_ENGAGE:
-        set_transmission(x, t, P, W, mode, met, True)
+        set_transmission(x, t, P, W, mode, met, True, cache)
     # EV_SLIP, EV_STICK (the clutch slips or sticks): resolve_contacts below makes the switch
-    resolve_contacts(x, t, P, W, mode, rigid, met)
+    resolve_contacts(x, t, P, W, mode, rigid, met, cache)
 
 
 @njit(cache=True)
-def advance(x, mode, met, t, t_end, P, W, dt, sched):
+def advance(x, mode, met, t, t_end, P, W, dt, sched, cache=None):
     """Integrate one deployment from t to t_end (s) with events; x, mode, met updated in place.
 
-    ``sched`` = (release angle, engage angle) in rad, ``NO_ANGLE`` for none.  Returns t_end.
+    ``sched`` = (release angle, engage angle) in rad, ``NO_ANGLE`` for none.  ``cache``: the
+    deployment's assembly cache (cache.py); kept from call to call, it carries M and f of the
+    end state of one sub-step into the first stage of the next.  Returns t_end.
     """
+    if cache is None:
+        cache = new_cache()
     rigid = P[PARAM.RIGID] > 0.5
     g0 = np.empty(NE)
     g1 = np.empty(NE)
     xn = np.empty(NX)
+    k1 = np.empty(NX)
+    at_end = new_cache()  # the assembly at the sub-step's end, if its events needed one
     guard = 0
     fresh = False  # g0 must be evaluated (after an event or at the start)
     while t < t_end and guard < 1000000:
@@ -569,25 +617,29 @@ def advance(x, mode, met, t, t_end, P, W, dt, sched):
         if t_end - t - h < 1e-12:
             h = t_end - t
         if not fresh:
-            _all_events(x, t, P, W, mode, rigid, sched, g0)
-        work = rk4_step(x, t, h, P, W, mode, rigid, xn)
-        _all_events(xn, t + h, P, W, mode, rigid, sched, g1)
+            _all_events(x, t, P, W, mode, rigid, sched, g0, cache)
+        derivative(x, t, P, W, mode, rigid, k1, cache)
+        work = rk4_from_k1(x, t, h, P, W, mode, rigid, k1, xn)
+        clear(at_end)
+        _all_events(xn, t + h, P, W, mode, rigid, sched, g1, at_end)
         first = -1
         th = h
         for k in range(NE):
             if g0[k] < 0.0 and g1[k] >= 0.0:
-                tk = _locate(k, x, t, h, g0[k], g1[k], P, W, mode, rigid, sched, False)
+                tk = _locate(k, x, t, h, g0[k], g1[k], P, W, mode, rigid, sched, False, k1)
             elif g0[k] < 0.0:
-                tk = _hidden_angle_crossing(k, x, xn, t, h, g0[k], P, W, mode, rigid, sched)
+                tk = _hidden_angle_crossing(k, x, xn, t, h, g0[k], P, W, mode, rigid, sched, k1)
             else:
                 continue
             if tk >= 0.0 and (first < 0 or tk < th):
                 first = k
                 th = tk
         if first >= 0:
-            first, th = _earliest_crossing(first, th, x, t, g0, g1, P, W, mode, rigid, sched)
+            first, th = _earliest_crossing(first, th, x, t, g0, g1, P, W, mode, rigid, sched, k1)
         if first < 0:
             x[:] = xn
+            if at_end[CACHE.VALID] > 0.5:
+                cache[:] = at_end
             if slip_sign(mode) != 0.0:
                 met[METRIC.SLIP_TIME] += h
                 met[METRIC.SLIP_ENERGY] += work
@@ -597,14 +649,14 @@ def advance(x, mode, met, t, t_end, P, W, dt, sched):
             fresh = True
         else:
             fresh = False
-            work = rk4_step(x, t, th, P, W, mode, rigid, xn)
+            work = rk4_from_k1(x, t, th, P, W, mode, rigid, k1, xn)
             x[:] = xn
             if slip_sign(mode) != 0.0:
                 met[METRIC.SLIP_TIME] += th
                 met[METRIC.SLIP_ENERGY] += work
             t = t + th
             _track_roll(x, mode, met)
-            _apply_event(first, x, t, P, W, mode, rigid, met)
+            _apply_event(first, x, t, P, W, mode, rigid, met, cache)
     return t
 
 
@@ -685,7 +737,7 @@ def sweep_mass_matrices(params):
 @njit(cache=True, parallel=True)
 def _derivative_batch(X, T, P, W, MODE, rigid, XD):
     for e in prange(X.shape[0]):
-        derivative(X[e], T[e], P[e], W[e], MODE[e], rigid[e], XD[e])
+        derivative(X[e], T[e], P[e], W[e], MODE[e], rigid[e], XD[e], new_cache())
 
 
 def derivative_batch(X, T, P, W, MODE):

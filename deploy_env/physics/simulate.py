@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from deploy_env import checks
+from deploy_env.physics.cache import new_cache
 from deploy_env.physics.constraints import FREE, LOCK, MODE_ENGAGED, slip_sign
 from deploy_env.physics.geometry import hinge_axis, stowed_frame
 from deploy_env.physics.integrator import (
@@ -283,9 +284,10 @@ def simulate(
     rigid = params.rigid
     # an angle already reached at launch acts at once (gamma = 0 releases at t = 0)
     mean_q = 0.5 * (x[STATE.Q9] + x[STATE.Q9 + 1])
+    cache = new_cache()  # the deployment's assembly cache (cache.py), kept between segments
     if mode[MODE_ENGAGED] and sched[0] <= mean_q:
-        set_transmission(x, 0.0, P, W, mode, met, False)
-    resolve_contacts(x, 0.0, P, W, mode, rigid, met)
+        set_transmission(x, 0.0, P, W, mode, met, False, cache)
+    resolve_contacts(x, 0.0, P, W, mode, rigid, met, cache)
     marks = _time_marks(schedule, t_final)
     dt = default_substep(params) if dt is None else float(dt)
     times, states, engaged = [0.0], [x.copy()], [int(mode[MODE_ENGAGED])]
@@ -296,10 +298,10 @@ def simulate(
         for tm, _target in marks:
             if t < tm < t_next:
                 t_next = tm
-        t = step(x, mode, met, t, t_next, P, W, dt, sched, rigid, times, states, engaged)
+        t = step(x, mode, met, t, t_next, P, W, dt, sched, rigid, times, states, engaged, cache)
         for tm, target in marks:
             if abs(t - tm) < 1e-12:
-                set_transmission(x, t, P, W, mode, met, target)
+                set_transmission(x, t, P, W, mode, met, target, cache)
         times.append(t)
         states.append(x.copy())
         engaged.append(int(mode[MODE_ENGAGED]))
@@ -308,8 +310,10 @@ def simulate(
     return _finish(params, times, states, engaged, met, t_final)
 
 
-def _rk4_segment(x, mode, met, t, t_next, P, W, dt, sched, rigid, times, states, engaged):
-    return advance(x, mode, met, t, t_next, P, W, dt, sched)
+def _rk4_segment(
+    x, mode, met, t, t_next, P, W, dt, sched, rigid, times, states, engaged, cache=None
+):
+    return advance(x, mode, met, t, t_next, P, W, dt, sched, cache)
 
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(6)
@@ -359,7 +363,9 @@ def _hidden_crossing(sol, k, turn_times, P, W, mode, rigid, sched):
     return None
 
 
-def _reference_segment(x, mode, met, t, t_next, P, W, dt, sched, rigid, times, states, engaged):
+def _reference_segment(
+    x, mode, met, t, t_next, P, W, dt, sched, rigid, times, states, engaged, cache=None
+):
     """solve_ivp (DOP853) from t to t_next with terminal events in the current mode."""
     from scipy.integrate import solve_ivp
 
