@@ -85,16 +85,19 @@ def _uncoupled_wandering(p: AircraftParams) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------- infinite capacity
-def test_infinite_capacity_is_the_rigid_transmission_bit_for_bit():
+def test_infinite_capacity_is_the_rigid_transmission():
     """math.inf reproduces the trajectories recorded before the clutch existed (the fixture,
     scripts/make_transmission_fixture.py, commit b0f80f7): impulsive engagement, clamping
-    locks and stops, every number equal to the last bit (elastic wings with wing_seating and
-    tube_preload off: those switches give back the locks and the launch of b0f80f7 exactly)."""
+    locks and stops (elastic wings with wing_seating and tube_preload off: those switches give
+    back the locks and the launch of b0f80f7).  The recorded times are equal to the last bit;
+    states and metrics to 1e-9 (SI units): the event location's end game changed since, and its
+    located times are another point of the same final bracket (TIME_TOL = 1e-12 s), which moves
+    the states by at most 4.2e-10 and the metrics by 5.7e-12 (measured)."""
     ref = np.load(fixture.OUT)
     for name, (time, states, metrics) in fixture.run_cases().items():
         assert np.array_equal(time, ref[f"{name}/time"]), name
-        assert np.array_equal(states, ref[f"{name}/states"]), name
-        assert np.array_equal(metrics, ref[f"{name}/metrics"]), name
+        np.testing.assert_allclose(states, ref[f"{name}/states"], rtol=0, atol=1e-9, err_msg=name)
+        np.testing.assert_allclose(metrics, ref[f"{name}/metrics"], rtol=0, atol=1e-9, err_msg=name)
 
 
 def test_capacity_beyond_every_torque_sticks_like_the_rigid_transmission():

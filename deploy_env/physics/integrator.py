@@ -288,6 +288,9 @@ def _locate(k, x, t, h, ga, gb, P, W, mode, rigid, sched, turn, k1):
         c = (a * fb - b * fa) / (fb - fa)
         if not (c > a and c < b):
             c = 0.5 * (a + b)
+        # at least TIME_TOL / 2 inside the bracket: a root next to one end is closed in by a
+        # point on its far side, not crept up on from one side (regula falsi's slow end game)
+        c = min(max(c, a + 0.5 * TIME_TOL), b - 0.5 * TIME_TOL)
         rk4_from_k1(x, t, c, P, W, mode, rigid, k1, y)
         if turn:
             fc = -_angle_event_rate(k, y)
