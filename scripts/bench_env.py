@@ -15,12 +15,20 @@ Measures, in one run (each after a warm-up that triggers the numba compilation):
   policy, and the vector env at the first of ``--sizes``), alternating A, B, ... over
   ``--rounds`` rounds so that a busy machine slows them alike; the median ratios to A.
 
+* with ``--against REF`` (another checkout: a directory or a git revision): the cases that
+  every checkout has through its public API (``gymnasium.make`` / ``make_vec`` of the default
+  task, CartPole-v1 raw) in this checkout and in REF, one process per checkout and round,
+  alternating over ``--rounds`` rounds; medians, the ratios now / REF and the targets on them
+  (single env >= 1.0x REF and >= 0.30x CartPole-v1; N = 256 serial >= 1.5x REF;
+  ``parallel=True`` >= 1.6x serial at N = 1024).
+
 Episodes reset when they end (the time of resets is included).  Prints a table and writes JSON
 (default ``results/bench_env.json``).  Targets on 2 cores: single env >= 15,000 steps/s,
 vector env at N = 256 >= 50,000 env-steps/s.
 
     python scripts/bench_env.py [--seconds 3] [--out results/bench_env.json] [--quick]
     python scripts/bench_env.py --observations sensors avionics [--sizes 256] [--rounds 5]
+    python scripts/bench_env.py --against b0f80f7 [--rounds 4] [--seconds 3]
 """
 
 from __future__ import annotations
@@ -39,13 +47,15 @@ import gymnasium as gym
 import numba
 import numpy as np
 
-import deploy_env
-import deploy_env.envs.batch as task
-from deploy_env import cli
-from deploy_env.envs.observation import OBSERVATION_SETS
-from deploy_env.envs.vector import WingDeployVectorEnv
-from deploy_env.envs.wing_deploy import WingDeployEnv
-from deploy_env.files import atomic_write
+CHILD = sys.argv[1:2] == ["--child"]  # a side-by-side child: the public API only (any checkout)
+if not CHILD:
+    import deploy_env
+    import deploy_env.envs.batch as task
+    from deploy_env import cli
+    from deploy_env.envs.observation import OBSERVATION_SETS
+    from deploy_env.envs.vector import WingDeployVectorEnv
+    from deploy_env.envs.wing_deploy import WingDeployEnv
+    from deploy_env.files import atomic_write
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -268,6 +278,132 @@ def bench_observations(names, n: int, rounds: int, seconds: float, warmup: float
     return out
 
 
+# ----------------------------------------------------------------------------- side by side
+def default_env_id() -> str:
+    """The default task's id in whichever checkout is imported (WingDeploy-v0 ... -v2)."""
+    import deploy_env  # noqa: F401  (registers the ids)
+
+    ids = [k for k in gym.registry if k.startswith("deploy_env/WingDeploy-v")]
+    return max(ids, key=lambda k: int(k.rsplit("-v", 1)[1]))
+
+
+def measure_public(seconds: float, warmup: float, sizes) -> dict:
+    """The cases that every checkout has through its public API (gymnasium.make and make_vec
+    of the default task, CartPole-v1 raw as the yardstick), env-steps/s, random actions unless
+    named, resets included."""
+    from gymnasium.envs.classic_control.cartpole import CartPoleEnv
+
+    env_id = default_env_id()
+    out = {"env_id": env_id}
+    for n in sizes:  # compile first (untimed): serial and parallel kernels
+        for parallel in (False, True):
+            envs = gym.make_vec(
+                env_id, num_envs=n, vectorization_mode="vector_entry_point", parallel=parallel
+            )
+            envs.reset(seed=0)
+            envs.step(np.ones(n, dtype=np.int64))
+            envs.close()
+    for policy in ("random", "engaged"):
+        env = gym.make(env_id).unwrapped
+        out[f"single_raw_{policy}"] = timed(single_env_stepper(env, policy), seconds, warmup)
+        env.close()
+    out["cartpole_raw_random"] = timed(single_env_stepper(CartPoleEnv(), "random"), seconds, warmup)
+    for n in sizes:
+        for parallel in (False, True) if n >= 64 else (False,):
+            envs = gym.make_vec(
+                env_id, num_envs=n, vectorization_mode="vector_entry_point", parallel=parallel
+            )
+            envs.reset(seed=0)
+            r = timed(batch_stepper(envs, n), seconds, warmup, per_call=n)
+            out[f"vector_{n}_{'parallel' if parallel else 'serial'}"] = r
+            envs.close()
+    return out
+
+
+def child_main(argv) -> int:
+    import argparse
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("out")
+    ap.add_argument("--seconds", type=float, required=True)
+    ap.add_argument("--warmup", type=float, required=True)
+    ap.add_argument("--sizes", type=int, nargs="+", required=True)
+    a = ap.parse_args(argv)
+    res = measure_public(a.seconds, a.warmup, a.sizes)
+    Path(a.out).write_text(json.dumps(res, default=float))
+    return 0
+
+
+def against_main(args) -> dict:
+    """``--against REF``: the public cases in this checkout and in REF, alternating rounds;
+    medians, ratios now / REF and the targets stated on them."""
+    import side_by_side as sbs
+
+    sizes = sorted(set(args.sizes) | {256, 1024})
+    child_args = ["--seconds", str(args.seconds), "--warmup", str(args.warmup), "--sizes"]
+    child_args += [str(n) for n in sizes]
+    load0 = sbs.loadavg()
+    print(f"side by side with {args.against}: {args.rounds} rounds, {args.seconds:g} s per case")
+    with sbs.checkout(args.against) as ref_tree:
+        runs = sbs.alternate(
+            Path(__file__), {"now": ROOT, "ref": ref_tree}, child_args, args.rounds
+        )
+    rate = {
+        side: sbs.medians(
+            [{k: v["steps_per_s"] for k, v in r.items() if isinstance(v, dict)} for r in rs]
+        )
+        for side, rs in runs.items()
+    }
+    cpu_rate = {
+        side: sbs.medians(
+            [{k: v["steps_per_cpu_s"] for k, v in r.items() if isinstance(v, dict)} for r in rs]
+        )
+        for side, rs in runs.items()
+    }
+    now, ref = rate["now"], rate["ref"]
+    ratio = {k: now[k] / ref[k] for k in now if k in ref}
+    single = ratio["single_raw_random"]
+    cart = now["single_raw_random"] / now["cartpole_raw_random"]
+    cart_ref = ref["single_raw_random"] / ref["cartpole_raw_random"]
+    par = now["vector_1024_parallel"] / now["vector_1024_serial"]
+    targets = {
+        "single_env_vs_ref": {"target": 1.0, "reached": single, "met": single >= 1.0},
+        "single_env_vs_cartpole": {"target": 0.30, "reached": cart, "met": cart >= 0.30},
+        "vector_256_serial_vs_ref": {
+            "target": 1.5,
+            "reached": ratio["vector_256_serial"],
+            "met": ratio["vector_256_serial"] >= 1.5,
+        },
+        "vector_1024_parallel_vs_serial": {"target": 1.6, "reached": par, "met": par >= 1.6},
+    }
+    results = {
+        "machine": machine(),
+        "against": args.against,
+        "env_ids": {side: rs[0]["env_id"] for side, rs in runs.items()},
+        "rounds": args.rounds,
+        "seconds_per_case": args.seconds,
+        "loadavg_start": load0,
+        "loadavg_end": sbs.loadavg(),
+        "runs": runs,
+        "median_steps_per_s": rate,
+        "median_steps_per_cpu_s": cpu_rate,
+        "ratio_now_over_ref": ratio,
+        "single_over_cartpole": {"now": cart, "ref": cart_ref},
+        "targets": targets,
+    }
+    print(f"{'case':28s} {'now':>12s} {'ref':>12s} {'now/ref':>8s}   (median env-steps/s)")
+    for k in now:
+        print(f"{k:28s} {fmt(now[k])} {fmt(ref[k])} {ratio[k]:8.2f}")
+    print(f"single env / CartPole raw: now {cart:.3f}, ref {cart_ref:.3f}")
+    for name, t in targets.items():
+        verdict = "met" if t["met"] else "NOT met"
+        print(f"target {name}: {t['reached']:.2f} (>= {t['target']:g}) -> {verdict}")
+    print(f"load average at start / end: {load0} / {results['loadavg_end']}")
+    atomic_write(args.out, json.dumps(results, indent=2, default=float) + "\n")
+    print(f"wrote {args.out}")
+    return results
+
+
 def machine() -> dict:
     info = {
         "python": sys.version.split()[0],
@@ -310,9 +446,17 @@ def main(argv=None) -> dict:
         help="only compare these observation sets side by side (ratios to the first)",
     )
     parser.add_argument("--rounds", type=cli.int_in(1, 100), default=3)
+    parser.add_argument(
+        "--against",
+        metavar="REF",
+        help="another checkout (a directory or a git revision): the public cases side by side, "
+        "alternating --rounds rounds (one process per checkout and round)",
+    )
     args = parser.parse_args(argv)
     if args.quick:
         args.seconds, args.warmup = 0.5, 0.2
+    if args.against:
+        return against_main(args)
     if args.observations:
         for name in args.observations:  # compile each set's kernels first, untimed
             WingDeployEnv(observation=name).reset(seed=0)
@@ -429,4 +573,6 @@ def main(argv=None) -> dict:
 
 
 if __name__ == "__main__":
+    if CHILD:
+        raise SystemExit(child_main(sys.argv[2:]))
     raise SystemExit(cli.run(main))

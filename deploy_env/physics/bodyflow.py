@@ -32,7 +32,7 @@ def _logistic(t):
     return 1.0 / (1.0 + math.exp(-t))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def body_crossflow_perturbation(P, xs, ys, zs, v, w, wA, radius, half_length):
     """Change (y, z components in A) of the air velocity at (xs, ys, zs) due to the fuselage.
 
