@@ -4,9 +4,13 @@ checks of JSON arguments.
 * :class:`Parser`: an ``argparse.ArgumentParser`` whose errors are one line on stderr
   (``prog: error: ...``, no usage block) with exit status 2; ``--help`` writes nothing but
   the help text.
-* :func:`sigterm_as_interrupt`: while active, SIGTERM raises ``KeyboardInterrupt`` in the main
-  thread, so that a terminated run cleans up exactly as an interrupted one (workers stopped,
-  temporary files removed, nothing half-written).
+* :func:`sigterm_as_interrupt`: while active, SIGTERM raises ``KeyboardInterrupt`` (its
+  subclass :class:`deploy_env.cli.Terminated`) in the main thread, so that a terminated run
+  cleans up exactly as an interrupted one (workers stopped, temporary files removed, nothing
+  half-written); :func:`interrupted` prints the one line and gives the exit status (130 for
+  SIGINT, 143 for SIGTERM).
+* :func:`check_new_run_dir`: an output directory that already holds a run (of train.py, of the
+  distillation) is refused: a command never replaces another run's files.
 * :func:`env_kwargs_argument`: a ``--env-kwargs`` JSON object checked by the environment's own
   validation, with its numbers through :mod:`deploy_env.checks` first (a string or a bool is
   not a number).
@@ -20,11 +24,14 @@ import argparse
 import contextlib
 import inspect
 import json
+import os
 import signal
 import sys
 import threading
 
 from deploy_env import checks
+from deploy_env.cli import Terminated, interrupt_status
+from deploy_env.files import OutputPathError, check_output_dir
 
 
 class CLIError(ValueError):
@@ -64,13 +71,57 @@ def sigterm_as_interrupt():
         return
 
     def handler(signum, frame):
-        raise KeyboardInterrupt(f"signal {signum}")
+        raise Terminated(f"signal {signum}")
 
     previous = signal.signal(signal.SIGTERM, handler)
     try:
         yield
     finally:
         signal.signal(signal.SIGTERM, previous)
+
+
+def interrupted(prog: str, err: KeyboardInterrupt, what: str = "nothing written") -> int:
+    """Print ``prog: interrupted (SIGINT|SIGTERM); <what>`` on stderr; the exit status
+    (130 for SIGINT, 143 for SIGTERM)."""
+    name = "SIGTERM" if isinstance(err, Terminated) else "SIGINT"
+    print(f"{prog}: interrupted ({name}); {what}", file=sys.stderr)
+    return interrupt_status(err)
+
+
+RUN_MARKERS = ("config.json", "model.zip", "vecnormalize.pkl", "checkpoints")
+"""The files whose presence makes a directory a run (train.py's, a distilled student's)."""
+
+
+def check_new_run_dir(path, what: str = "--out", hint: str = "give a new directory"):
+    """``path`` as an output directory that holds no run (:data:`RUN_MARKERS`); an
+    OutputPathError naming ``what``, the path and the file found otherwise."""
+    from pathlib import Path
+
+    p = check_output_dir(path, what)
+    found = [name for name in RUN_MARKERS if os.path.lexists(Path(p) / name)]
+    if found:
+        raise OutputPathError(
+            f"{what} {p}: already holds a run ({found[0]}); its files are not replaced: {hint}"
+        )
+    return p
+
+
+BOOTSTRAP_REPS = (1, 100_000)
+"""The bootstrap's resamples a command accepts (the default 2000; more is slow, not better)."""
+
+
+def add_bootstrap_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--bootstrap-reps`` in :data:`BOOTSTRAP_REPS` and ``--bootstrap-seed`` in
+    [0, 2^32 - 1], checked when the command line is parsed (before any work)."""
+    from deploy_env.cli import int_in
+
+    parser.add_argument(
+        "--bootstrap-reps",
+        type=int_in(*BOOTSTRAP_REPS),
+        default=2000,
+        help=f"bootstrap resamples, in [{BOOTSTRAP_REPS[0]}, {BOOTSTRAP_REPS[1]}] (2000)",
+    )
+    parser.add_argument("--bootstrap-seed", type=int_in(0, 2**32 - 1), default=0)
 
 
 def _numeric_defaults() -> dict:

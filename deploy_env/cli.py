@@ -21,15 +21,23 @@ import math
 import multiprocessing
 import os
 import signal
-import stat
 import sys
 import threading
 from collections.abc import Callable
 from pathlib import Path
 
-from deploy_env.files import check_output_path
+from deploy_env.files import check_output_dir, check_output_path
 
-__all__ = ["Parser", "int_in", "float_in", "output_file", "output_dir", "run"]
+__all__ = [
+    "Parser",
+    "Terminated",
+    "int_in",
+    "float_in",
+    "output_file",
+    "output_dir",
+    "interrupt_status",
+    "run",
+]
 
 
 class Parser(argparse.ArgumentParser):
@@ -81,21 +89,10 @@ def output_file(text: str) -> Path:
 
 def output_dir(text: str) -> Path:
     """An argparse type: a directory, or a path where one can be created (nothing written)."""
-    p = Path(text)
     try:
-        st = os.lstat(p)
-    except FileNotFoundError:
-        st = None
-    except OSError as e:
-        raise argparse.ArgumentTypeError(f"{p}: cannot be inspected: {e.strerror}") from None
-    if st is not None and not stat.S_ISDIR(st.st_mode):
-        raise argparse.ArgumentTypeError(f"{p}: exists and is not a directory")
-    anc = p if st is not None else p.parent
-    while not anc.exists() and anc != anc.parent:
-        anc = anc.parent
-    if not anc.is_dir() or not os.access(anc, os.W_OK | os.X_OK):
-        raise argparse.ArgumentTypeError(f"{p}: {anc} is not a writable directory")
-    return p
+        return check_output_dir(text, "directory")
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
 
 
 _excepthook = threading.excepthook
@@ -107,8 +104,13 @@ def _quiet_excepthook(args):
     _excepthook(args)
 
 
-class _Terminated(KeyboardInterrupt):
+class Terminated(KeyboardInterrupt):
     """SIGTERM, unwound as SIGINT is."""
+
+
+def interrupt_status(err: KeyboardInterrupt) -> int:
+    """The exit status of an interruption: 143 for SIGTERM (:class:`Terminated`), else 130."""
+    return 143 if isinstance(err, Terminated) else 130
 
 
 def _interrupt(signum, frame):
@@ -121,7 +123,7 @@ def _interrupt(signum, frame):
     threading.excepthook = _quiet_excepthook
     for child in multiprocessing.active_children():
         child.kill()
-    raise _Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+    raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
 
 
 def run(main: Callable[[list[str] | None], int | None], argv=None, prog: str | None = None) -> int:
@@ -131,7 +133,7 @@ def run(main: Callable[[list[str] | None], int | None], argv=None, prog: str | N
     signal.signal(signal.SIGINT, _interrupt)
     try:
         code = main(argv)
-    except _Terminated:
+    except Terminated:
         print(f"{prog}: terminated (SIGTERM); no output was left half-written", file=sys.stderr)
         return 143
     except KeyboardInterrupt:

@@ -1,8 +1,12 @@
 """Writing output files safely: one atomic-write helper for the whole project.
 
 * :func:`check_output_path` refuses a path that exists and is not a regular file (a directory, a
-  symlink, a device node, a FIFO), and a path whose nearest existing ancestor is not a writable
-  directory, with a message that names the path and what it is.
+  symlink, a device node, a FIFO), a path one of whose directories (as written) is a symbolic
+  link, and a path whose nearest existing ancestor is not a writable directory, with a message
+  that names the path and what it is; :func:`check_output_dir` is the same for a directory.
+* :func:`check_outputs` is the rule of every command's outputs, checked before any work: each
+  passes the checks above, no two are one file, and none is one of the command's inputs or lies
+  inside an input directory (a run directory that is read, for instance).
 * :func:`atomic_write` writes to a temporary file beside the target and ``os.replace``s it over
   the target: a reader never sees half a file, and an interrupted write (SIGINT, SIGTERM,
   SIGKILL) leaves the previous file untouched.  The new file keeps the mode of the file it
@@ -20,7 +24,15 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
-__all__ = ["OutputPathError", "check_output_path", "atomic_write", "atomic_path", "file_mode"]
+__all__ = [
+    "OutputPathError",
+    "check_output_path",
+    "check_output_dir",
+    "check_outputs",
+    "atomic_write",
+    "atomic_path",
+    "file_mode",
+]
 
 
 class OutputPathError(ValueError):
@@ -41,22 +53,17 @@ def _kind(mode: int) -> str:
     return "not a regular file"
 
 
-def check_output_path(path: str | os.PathLike, what: str = "output") -> Path:
-    """The path, if it is a regular file or does not exist and its parent can be created/written.
+def _symlinked_directory(p: Path) -> Path | None:
+    """The outermost directory named in ``p`` (as written, not resolved) that is a symbolic
+    link, else None."""
+    for anc in reversed(p.parents):
+        if str(anc) not in (".", anc.anchor) and os.path.islink(anc):
+            return anc
+    return None
 
-    Raises :class:`OutputPathError` ("<what> <path>: is a symbolic link; give a regular file
-    path") otherwise.  Nothing is written.
-    """
-    p = Path(path)
-    try:
-        st = os.lstat(p)
-    except (FileNotFoundError, NotADirectoryError):
-        st = None
-    except OSError as e:
-        raise OutputPathError(f"{what} {p}: cannot be inspected: {e.strerror or e}") from None
-    if st is not None and not stat.S_ISREG(st.st_mode):
-        raise OutputPathError(f"{what} {p}: is {_kind(st.st_mode)}; give a regular file path")
-    anc = p.parent
+
+def _writable_ancestor(p: Path, what: str, start: Path) -> None:
+    anc = start
     while not anc.exists():
         if anc == anc.parent:
             break
@@ -65,9 +72,108 @@ def check_output_path(path: str | os.PathLike, what: str = "output") -> Path:
         raise OutputPathError(f"{what} {p}: {anc} is not a directory")
     if not os.access(anc, os.W_OK | os.X_OK):
         raise OutputPathError(f"{what} {p}: the directory {anc} is not writable")
+
+
+def _lstat(p: Path, what: str):
+    try:
+        return os.lstat(p)
+    except (FileNotFoundError, NotADirectoryError):
+        return None
+    except OSError as e:
+        raise OutputPathError(f"{what} {p}: cannot be inspected: {e.strerror or e}") from None
+
+
+def _no_symlinked_directory(p: Path, what: str) -> None:
+    link = _symlinked_directory(p)
+    if link is not None:
+        raise OutputPathError(
+            f"{what} {p}: its directory {link} is a symbolic link; give a path without links"
+        )
+
+
+def check_output_path(path: str | os.PathLike, what: str = "output") -> Path:
+    """The path, if it is a regular file or does not exist and its parent can be created/written.
+
+    Raises :class:`OutputPathError` ("<what> <path>: is a symbolic link; give a regular file
+    path") otherwise, and when a directory named in the path is a symbolic link (a write there
+    would land elsewhere).  Nothing is written.
+    """
+    p = Path(path)
+    st = _lstat(p, what)
+    if st is not None and not stat.S_ISREG(st.st_mode):
+        raise OutputPathError(f"{what} {p}: is {_kind(st.st_mode)}; give a regular file path")
+    _no_symlinked_directory(p, what)
+    _writable_ancestor(p, what, p.parent)
     if st is not None and not os.access(p, os.W_OK):
         raise OutputPathError(f"{what} {p}: the file is not writable")
     return p
+
+
+def check_output_dir(path: str | os.PathLike, what: str = "output") -> Path:
+    """The path, if it is a directory (not a link) or can be created (nothing written); else
+    :class:`OutputPathError` naming ``what`` and the path."""
+    p = Path(path)
+    st = _lstat(p, what)
+    if st is not None and not stat.S_ISDIR(st.st_mode):
+        kind = "a file" if stat.S_ISREG(st.st_mode) else _kind(st.st_mode)
+        raise OutputPathError(
+            f"{what} {p}: exists and is not a directory ({kind}); give a directory path"
+        )
+    _no_symlinked_directory(p, what)
+    _writable_ancestor(p, what, p if st is not None else p.parent)
+    return p
+
+
+def _real(path) -> str:
+    return os.path.realpath(os.path.abspath(path))
+
+
+def _same_file(a: str, b: str) -> bool:
+    if a == b:
+        return True
+    try:
+        return os.path.samefile(a, b)  # a hard link, a bind mount
+    except OSError:
+        return False
+
+
+def check_outputs(outputs, inputs=(), dirs=()) -> None:
+    """The rule of a command's outputs, before any work (:class:`OutputPathError` naming the
+    flags and the path otherwise):
+
+    * ``outputs``, ``(what, path)`` pairs of the files written (None paths skipped), each passes
+      :func:`check_output_path`; ``dirs``, the same for the directories written into
+      (:func:`check_output_dir`);
+    * no two outputs are one file;
+    * no output is one of ``inputs`` (``(what, path)`` pairs of the files and directories read)
+      nor lies inside an input that is a directory (every file of a run directory is an input).
+    """
+    outputs = [(w, Path(p)) for w, p in outputs if p is not None]
+    dirs = [(w, Path(p)) for w, p in dirs if p is not None]
+    inputs = [(w, Path(p)) for w, p in inputs if p is not None]
+    for what, p in dirs:
+        check_output_dir(p, what)
+    for what, p in outputs:
+        check_output_path(p, what)
+    seen: dict[str, str] = {}
+    for what, p in outputs:
+        real = _real(p)
+        for other_real, other in seen.items():
+            if _same_file(real, other_real):
+                raise OutputPathError(f"{what} {p}: is also the output {other}; give two paths")
+        seen[real] = f"{what} {p}"
+    for what, p in outputs + dirs:
+        real = _real(p)
+        for in_what, q in inputs:
+            q_real = _real(q)
+            if _same_file(real, q_real):
+                raise OutputPathError(
+                    f"{what} {p}: is the input {in_what} {q}; an output must not replace an input"
+                )
+            if os.path.isdir(q_real) and real.startswith(q_real.rstrip(os.sep) + os.sep):
+                raise OutputPathError(
+                    f"{what} {p}: lies inside the input {in_what} {q}; write elsewhere"
+                )
 
 
 def file_mode(path: Path) -> int:

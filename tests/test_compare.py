@@ -52,7 +52,7 @@ def test_the_difference_is_the_benchmarks_paired_interval(tmp_path, capsys):
     "argv, words",
     [
         (["a", "nothere"], "no policy 'nothere' in the run; it has ['a', 'b', 'best-constant']"),
-        (["a", "b", "--bootstrap-reps", "0"], "--bootstrap-reps must be >= 1"),
+        (["a", "b", "--bootstrap-reps", "0"], "--bootstrap-reps: must be an integer in [1, 100000]"),
     ],
 )
 def test_bad_arguments_are_one_line(tmp_path, capsys, argv, words):
@@ -72,7 +72,7 @@ def test_not_a_benchmark_json(tmp_path, capsys):
     assert "not a benchmark --json" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main([str(tmp_path / "missing.json"), "a", "b"])
-    assert "not a benchmark --json" in capsys.readouterr().err
+    assert "missing.json: cannot be read" in capsys.readouterr().err
 
 
 def union_results(sha="abc"):

@@ -30,7 +30,7 @@ depend on the executor.  Output (:mod:`~agents.benchmark.report`): the JSON has 
 ``"results"`` block, identical from run to run, and a ``"meta"`` block (date, host, timings).
 Every input is checked before any episode runs; a bad one is one line on stderr and exit
 status 2; every file is written atomically at the end (the JSON last); SIGINT or SIGTERM stop
-the workers and write nothing (exit status 130).
+the workers and write nothing (exit status 130 for SIGINT, 143 for SIGTERM).
 """
 
 from agents.benchmark.analysis import METRICS, analyze, episode_values

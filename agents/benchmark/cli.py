@@ -32,12 +32,20 @@ from agents.benchmark.specs import (
     parse_policies,
     prepare_learned,
 )
-from agents.cliutil import CLIError, Parser, check_env_kwargs, sigterm_as_interrupt
+from agents.cliutil import (
+    CLIError,
+    Parser,
+    add_bootstrap_arguments,
+    check_env_kwargs,
+    interrupted,
+    sigterm_as_interrupt,
+)
 from agents.evaluation import scenario_options, summarize
 from agents.policies.fixed_gamma import gamma_grid
 from agents.policies.oracle import CONSTANT_STEP_DEG, TIE_BREAK, constant_choice
 from agents.scenarios import ScenarioSet, scenario_digest, scenario_set, validation_set_for
-from deploy_env.files import OutputPathError, atomic_write, check_output_path
+from deploy_env.files import OutputPathError, atomic_write
+from deploy_env.files import check_outputs as check_output_files
 
 FORMAT = "deploy-env-benchmark"
 FORMAT_VERSION = 2
@@ -92,8 +100,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--shard-episodes", type=int, default=256, help="episodes per unit of work")
     ap.add_argument("--slots", type=int, default=64, help="episodes stepped side by side")
     ap.add_argument("--stats-backend", choices=("auto", "rliable", "scipy"), default="auto")
-    ap.add_argument("--bootstrap-reps", type=int, default=2000)
-    ap.add_argument("--bootstrap-seed", type=int, default=0)
+    add_bootstrap_arguments(ap)
     ap.add_argument("--confidence", type=float, default=0.95)
     ap.add_argument("--no-progress", action="store_true")
     return ap
@@ -158,28 +165,39 @@ def probe_output(path: Path, what: str) -> None:
         raise BenchmarkError(f"{what} {path}: cannot write in {anc}: {e.strerror or e}") from None
 
 
-def check_outputs(args) -> None:
+def input_files(args, policies=()) -> list[tuple[str, str]]:
+    """What the run reads, that no output may replace: the scenario files and the policies'
+    run directories (and files)."""
+    sets = (("--scenarios", args.scenarios), ("--validation", args.validation))
+    found = [(flag, name) for flag, name in sets if name and os.path.exists(name)]
+    return found + [(f"--policies {p.label}", r) for p in policies for r in p.runs]
+
+
+def check_outputs(args, inputs=()) -> None:
+    """Every output path by the one rule of :func:`deploy_env.files.check_outputs` (not an
+    input, not a link, not in a linked directory, no two alike), then probed."""
+    from agents.benchmark.plots import PLOT_FILES
+
     outputs = [
         (args.json, "--json"),
         (args.csv, "--csv"),
         (args.episodes_csv, "--episodes-csv"),
         (args.markdown, "--markdown"),
-        (args.readme, "--readme"),
     ]
-    given = [os.path.abspath(p) for p, _ in outputs if p] + (
-        [os.path.abspath(args.plots)] if args.plots else []
-    )
-    if len(set(given)) != len(given):
-        raise BenchmarkError("two outputs have the same path")
     try:
+        plots = []
+        if args.plots:
+            plots = [("--plots", Path(args.plots) / n) for n in PLOT_FILES]
+        check_output_files(
+            [(what, path) for path, what in outputs] + [("--readme", args.readme)] + plots,
+            inputs,
+            dirs=[("--plots", args.plots)],
+        )
         for path, what in outputs:
             if path:
-                probe_output(check_output_path(path, what), what)
+                probe_output(Path(path), what)
         if args.plots:
-            p = Path(args.plots)
-            if p.is_symlink() or (p.exists() and not p.is_dir()):
-                raise BenchmarkError(f"--plots {p}: is not a directory; give a directory path")
-            probe_output(check_output_path(p / "success_vs_sidewind.png", "--plots"), "--plots")
+            probe_output(Path(args.plots) / PLOT_FILES[0], "--plots")
     except OutputPathError as e:
         raise BenchmarkError(str(e)) from None
     if args.readme:
@@ -209,19 +227,17 @@ def plan(args: argparse.Namespace) -> Plan:
         )
     if not (math.isfinite(args.confidence) and 0.5 <= args.confidence < 1.0):
         raise BenchmarkError(f"--confidence must be in [0.5, 1), got {args.confidence}")
-    for name in ("bootstrap_reps", "shard_episodes", "slots"):
+    for name in ("shard_episodes", "slots"):
         if getattr(args, name) < 1:
             raise BenchmarkError(
                 f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}"
             )
     if args.workers is not None and args.workers < 1:
         raise BenchmarkError(f"--workers must be >= 1, got {args.workers}")
-    if args.bootstrap_seed < 0:
-        raise BenchmarkError(f"--bootstrap-seed must be >= 0, got {args.bootstrap_seed}")
     policies = parse_policies(args.policies, args.oracle_step)
     if any(p.label == BEST_LABEL for p in policies):
         raise BenchmarkError(f"policy label {BEST_LABEL!r} is reserved for the reference")
-    check_outputs(args)
+    check_outputs(args, input_files(args, policies))
     if args.plots:
         try:
             import matplotlib  # noqa: F401
@@ -416,8 +432,8 @@ def results_equal(a: dict, b: dict) -> bool:
 
 
 def main(argv=None) -> int:
-    """The command line; 0 on success, 2 on bad input (one line on stderr), 130 if
-    interrupted (SIGINT or SIGTERM: workers stopped, no output written)."""
+    """The command line; 0 on success, 2 on bad input (one line on stderr), 130 / 143 if
+    interrupted by SIGINT / SIGTERM (workers stopped, no output written)."""
     ap = build_parser()
     args = ap.parse_args(argv)
     with sigterm_as_interrupt():
@@ -431,9 +447,8 @@ def main(argv=None) -> int:
         except OSError as e:  # an output that became unwritable during the run
             print(f"{ap.prog}: error: cannot write {e.filename}: {e.strerror}", file=sys.stderr)
             return 2
-        except KeyboardInterrupt:
-            print(f"{ap.prog}: interrupted; workers stopped, no output written", file=sys.stderr)
-            return 130
+        except KeyboardInterrupt as e:
+            return interrupted(ap.prog, e, "workers stopped, no output written")
     for path in written:
         print(f"wrote {path}", file=sys.stderr)
     print(markdown_table(doc["results"]))

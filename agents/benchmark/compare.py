@@ -13,25 +13,16 @@ pairing is by scenario.  Bad arguments are one line on stderr (exit status 2).
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
 from agents import stats
 from agents.benchmark.analysis import returns_matrix, success_matrix
-from agents.cliutil import Parser
+from agents.benchmark.results_file import read_results
+from agents.cliutil import Parser, add_bootstrap_arguments
 
 PROG = "python -m agents.benchmark.compare"
-
-
-def read_results(path: Path) -> dict:
-    """The ``results`` of a benchmark run's ``--json`` (ValueError naming the file if it is
-    none)."""
-    try:
-        return json.loads(path.read_text())["results"]
-    except (OSError, ValueError, KeyError, TypeError) as e:
-        raise ValueError(f"{path}: not a benchmark --json ({type(e).__name__}: {e})") from None
 
 
 def paired_comparison(episodes: dict, first: str, second: str, **boot) -> dict:
@@ -55,18 +46,12 @@ def main(argv=None) -> dict:
     p.add_argument("json", type=Path, help="a benchmark run's --json")
     p.add_argument("first", help="policy label (as in the table), minus")
     p.add_argument("second", help="policy label")
-    p.add_argument("--bootstrap-reps", type=int, default=2000)
-    p.add_argument("--bootstrap-seed", type=int, default=0)
+    add_bootstrap_arguments(p)
     args = p.parse_args(argv)
-    if args.bootstrap_reps < 1:
-        p.error(f"--bootstrap-reps must be >= 1, got {args.bootstrap_reps}")
     try:
-        results = read_results(args.json)
+        episodes = read_results(args.json, ("episodes",))["episodes"]
     except ValueError as e:
         p.error(str(e))
-    episodes = results.get("episodes") if isinstance(results, dict) else None
-    if not isinstance(episodes, dict):
-        p.error(f"{args.json}: not a benchmark --json (no 'episodes')")
     try:
         out = paired_comparison(
             episodes, args.first, args.second, reps=args.bootstrap_reps, seed=args.bootstrap_seed

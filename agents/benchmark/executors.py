@@ -12,6 +12,7 @@ terminated and joined, so no worker and no resource tracker outlives the run.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import time
 
@@ -112,22 +113,36 @@ def stop_pool(pool) -> None:
             proc.join(timeout=5)
 
 
-def _execute_pool(units, workers, bar, results):
+@contextlib.contextmanager
+def process_pool(workers: int):
+    """A pool of ``workers`` spawned processes (:func:`limit_threads`: one thread each, SIGINT
+    ignored); if the block ends by an exception (SIGINT, SIGTERM turned into one by
+    :func:`agents.cliutil.sigterm_as_interrupt`, an error) the pool is stopped
+    (:func:`stop_pool`: no worker outlives the command), else shut down after its work."""
     import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures import ProcessPoolExecutor
+
+    pool = ProcessPoolExecutor(
+        int(workers), mp_context=mp.get_context("spawn"), initializer=limit_threads
+    )
+    try:
+        yield pool
+    except BaseException:
+        stop_pool(pool)
+        raise
+    pool.shutdown(wait=True)
+
+
+def _execute_pool(units, workers, bar, results):
+    from concurrent.futures import as_completed
 
     n = max(1, min(int(workers or default_workers()), len(units)))
-    pool = ProcessPoolExecutor(n, mp_context=mp.get_context("spawn"), initializer=limit_threads)
-    try:
+    with process_pool(n) as pool:
         futures = {pool.submit(run_unit, u): i for i, u in enumerate(units)}
         for fut in as_completed(futures):
             i = futures[fut]
             results[i] = fut.result()
             bar.update(units[i]["episodes"])
-    except BaseException:
-        stop_pool(pool)
-        raise
-    pool.shutdown(wait=True)
 
 
 def execute(

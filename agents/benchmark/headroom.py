@@ -28,7 +28,9 @@ scenarios of its test set:
 Every row: success rate [Wilson 95 %], mean return, and the paired per-scenario return
 difference against the best constant [paired bootstrap 95 %] with the verdict; the planner's
 rows are on its subset, next to the constant and the oracle on the same subset.  Bad arguments
-are one line on stderr (exit status 2); ``--help`` writes nothing.
+are one line on stderr (exit status 2), the outputs checked before any work (not an input, not
+a link, ``--json`` and ``--markdown`` not one file); ``--help`` writes nothing; SIGINT / SIGTERM
+write nothing (exit status 130 / 143).
 """
 
 from __future__ import annotations
@@ -40,14 +42,14 @@ import time
 import numpy as np
 
 from agents.benchmark.specs import BenchmarkError, parse_policies, prepare_learned
-from agents.cliutil import Parser, fail, sigterm_as_interrupt
+from agents.cliutil import Parser, fail, interrupted, sigterm_as_interrupt
 from agents.evaluation import comparison_row, summarize
 from agents.policies.oracle import constant_choice, gamma_sweep, oracle_records
 from agents.policies.planner import ClairvoyantPlanner
 from agents.scenarios import load_scenarios
 from agents.scenarios.sets import FAMILIES, family_set_name
 from deploy_env import checks
-from deploy_env.files import OutputPathError, atomic_write, check_output_path
+from deploy_env.files import OutputPathError, atomic_write, check_outputs
 
 PROG = "python -m agents.benchmark.headroom"
 
@@ -249,11 +251,14 @@ def main(argv=None) -> int:
         checks.integer("--validation-episodes", args.validation_episodes, 1, 1000)
         checks.integer("--plan-episodes", args.plan_episodes, 0, 1000)
         checks.integer("--plan-every", args.plan_every, 1, 1000)
-        policies = prepare_learned(parse_policies(args.policies), {}) if args.policies else []
+        policies = parse_policies(args.policies) if args.policies else []
+        bases = parse_policies(args.plan_bases) if args.plan_bases else []
+        check_outputs(
+            [("--json", args.json), ("--markdown", args.markdown)],
+            [(f"--policies {p.label}", r) for p in policies + bases for r in p.runs],
+        )
+        policies = prepare_learned(policies, {}) if policies else []
         plan_bases = load_plan_bases(args.plan_bases)
-        for path in (args.json, args.markdown):
-            if path is not None:
-                check_output_path(path)
     except (ValueError, BenchmarkError, OutputPathError, FileNotFoundError) as e:
         raise fail(PROG, str(e)) from None
     command = "python -m agents.benchmark.headroom " + " ".join(
@@ -275,15 +280,15 @@ def main(argv=None) -> int:
                 )
                 for f in families
             ]
-    except KeyboardInterrupt:
-        print(f"{PROG}: interrupted; nothing written", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as e:
+        return interrupted(PROG, e)
     text = markdown(results, command.strip())
     print(text)
     if args.json:
-        atomic_write(args.json, json.dumps({"command": command, "variants": results}, indent=1))
+        doc = json.dumps({"command": command, "variants": results}, indent=1)
+        atomic_write(args.json, doc, "--json")
     if args.markdown:
-        atomic_write(args.markdown, text)
+        atomic_write(args.markdown, text, "--markdown")
     return 0
 
 

@@ -9,12 +9,13 @@
   lock impulse, transmission impulse and peak roll, and the success rates with their Wilson
   intervals.
 
-``python -m agents.benchmark.plots RESULTS.json DIR`` redraws them from a saved result.
+``python -m agents.benchmark.plots RESULTS.json DIR`` redraws them from a saved result: the file
+is checked first (:mod:`agents.benchmark.results_file`), the figures' paths too (not the input,
+not a link, not in a linked directory); a bad one is one line on stderr, exit status 2.
 """
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
@@ -23,6 +24,8 @@ import numpy as np
 from agents.benchmark.analysis import episode_values
 from agents.policies.oracle import best_index
 from deploy_env.files import atomic_path
+
+PLOT_FILES = ("success_vs_sidewind.png", "best_gamma.png", "metric_distributions.png")
 
 
 def _pyplot():
@@ -167,22 +170,31 @@ def plot_distributions(results, path):
 
 
 def make_plots(results: dict, out_dir) -> list[Path]:
-    """Write the three figures into ``out_dir``; their paths."""
+    """Write the three figures (:data:`PLOT_FILES`) into ``out_dir``; their paths."""
     d = Path(out_dir)
-    return [
-        plot_success_vs_sidewind(results, d / "success_vs_sidewind.png"),
-        plot_best_gamma(results, d / "best_gamma.png"),
-        plot_distributions(results, d / "metric_distributions.png"),
-    ]
+    draw = (plot_success_vs_sidewind, plot_best_gamma, plot_distributions)
+    return [f(results, d / name) for f, name in zip(draw, PLOT_FILES, strict=True)]
 
 
 def main(argv=None) -> int:
-    argv = sys.argv[1:] if argv is None else argv
-    if len(argv) != 2:
-        print("usage: python -m agents.benchmark.plots RESULTS.json DIR", file=sys.stderr)
-        return 2
-    doc = json.loads(Path(argv[0]).read_text())
-    for p in make_plots(doc.get("results", doc), argv[1]):
+    from agents.benchmark.results_file import read_results
+    from agents.cliutil import Parser
+    from deploy_env.files import check_outputs
+
+    ap = Parser(prog="python -m agents.benchmark.plots", description=__doc__.split("\n")[0])
+    ap.add_argument("json", type=Path, help="a benchmark run's --json")
+    ap.add_argument("dir", type=Path, help="where the figures go")
+    args = ap.parse_args(argv)
+    try:
+        check_outputs(
+            [("DIR", args.dir / name) for name in PLOT_FILES],
+            [("RESULTS.json", args.json)],
+            dirs=[("DIR", args.dir)],
+        )
+        results = read_results(args.json)
+    except ValueError as e:
+        ap.error(str(e))
+    for p in make_plots(results, args.dir):
         print(f"wrote {p}")
     return 0
 

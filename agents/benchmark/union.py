@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from agents.benchmark.analysis import success_matrix
-from agents.benchmark.compare import read_results
+from agents.benchmark.results_file import read_results
 from agents.cliutil import Parser
 
 PROG = "python -m agents.benchmark.union"
@@ -54,7 +54,9 @@ def main(argv=None) -> dict:
     p.add_argument("json", type=Path, nargs="+", help="benchmark runs' --json")
     args = p.parse_args(argv)
     try:
-        results = [read_results(path) for path in args.json]
+        results = [
+            read_results(path, ("scenario_set", "scenarios", "episodes")) for path in args.json
+        ]
     except ValueError as e:
         p.error(str(e))
     try:

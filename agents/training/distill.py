@@ -38,7 +38,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -48,7 +47,7 @@ from agents.evaluation import evaluate
 from agents.scenarios.sets import FAMILIES, scenario_digest, scenarios_on_seeds
 from agents.training.checkpoint import write_json
 from deploy_env import checks
-from deploy_env.files import atomic_path
+from deploy_env.files import atomic_path, atomic_write, check_outputs
 from deploy_env.wind.distribution import WindDistribution
 
 POOL_SEEDS = {"plain": 500_000_000, "corner": 600_000_000}
@@ -326,19 +325,57 @@ def distill(
     return rec
 
 
-def save_student(student, init: str, out: Path, rec: dict) -> None:
-    """The student as a run directory: its model, the init's observation statistics, and a
-    config.json of the init's (algo, env_kwargs) with the distillation's record."""
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    student.model.save(out / "model.zip")
-    shutil.copy(Path(init) / "vecnormalize.pkl", out / "vecnormalize.pkl")
+def init_config(init: str) -> dict:
+    """The init's config.json (its own, or its run's for a ``best/`` model), read and checked
+    before any work (ValueError naming the file)."""
     run = Path(init)
     cfg_path = (
         run / "config.json" if (run / "config.json").is_file() else run.parent / "config.json"
     )
-    config = json.loads(cfg_path.read_text())
+    try:
+        config = json.loads(cfg_path.read_text())
+    except FileNotFoundError:
+        raise ValueError(f"--init {init}: no config.json in it or in {run.parent}") from None
+    except (OSError, ValueError) as e:
+        raise ValueError(f"--init {init}: {cfg_path} is not a run's config.json: {e}") from None
+    if not isinstance(config, dict):
+        raise ValueError(f"--init {init}: {cfg_path} must hold a JSON object")
+    if not (run / "vecnormalize.pkl").is_file():
+        raise ValueError(f"--init {init}: no vecnormalize.pkl (the student keeps the init's)")
+    return config
+
+
+def save_student(student, init: str, out: Path, rec: dict) -> None:
+    """The student as a run directory: its model, the init's observation statistics, and a
+    config.json of the init's (algo, env_kwargs) with the distillation's record; every file
+    atomically, the config last."""
+    out = Path(out)
+    config = init_config(init)
+    vecnorm = (Path(init) / "vecnormalize.pkl").read_bytes()
+    out.mkdir(parents=True, exist_ok=True)
+    with atomic_path(out / "model.zip", "--out", suffix=".zip") as tmp:
+        student.model.save(tmp)
+    atomic_write(out / "vecnormalize.pkl", vecnorm, "--out")
     write_json(out / "config.json", config | {"distillation": rec})
+
+
+def check_paths(command: str, teachers: list[str], cache, init=None, out=None) -> None:
+    """The outputs by the one rule (:func:`deploy_env.files.check_outputs`), before any work:
+    the cache and the student's directory are no teacher's, the student's holds no run."""
+    from agents.cliutil import check_new_run_dir
+
+    inputs = [("--teachers", t) for t in teachers]
+    if command == "student":
+        if init is None or out is None:
+            raise ValueError("student needs --init (one of the teachers) and --out")
+        if init not in teachers:
+            raise ValueError(f"--init must be one of the teachers {teachers}, got {init!r}")
+        inputs = [("--init", init), *inputs, ("--cache", cache)]
+        files = [("--out", Path(out) / n) for n in ("model.zip", "vecnormalize.pkl", "config.json")]
+        check_outputs(files, inputs, dirs=[("--out", out)])
+        check_new_run_dir(out, "--out", "give a new directory for the student")
+        init_config(init)
+    check_outputs([], [("--teachers", t) for t in teachers], dirs=[("--cache", cache)])
 
 
 # ------------------------------------------------------------------------------ command line
@@ -364,10 +401,12 @@ def _prepare_one(args):
 
 
 def main(argv=None) -> None:
+    """The command line: every input and output checked before any work; a bad one is one line
+    on stderr (exit status 2); SIGINT / SIGTERM stop the workers (exit status 130 / 143)."""
     import argparse
-    from concurrent.futures import ProcessPoolExecutor
 
-    from agents.cliutil import Parser, fail
+    from agents.benchmark.executors import process_pool
+    from agents.cliutil import Parser, fail, interrupted, sigterm_as_interrupt
 
     p = Parser(
         prog="python -m agents.training.distill",
@@ -385,7 +424,7 @@ def main(argv=None) -> None:
     p.add_argument("--n-corner", type=int, default=3000)
     p.add_argument("--workers", type=int, default=1, help="prepare: processes")
     p.add_argument("--init", help="student: the teacher it starts from")
-    p.add_argument("--out", type=Path, help="student: its run directory")
+    p.add_argument("--out", type=Path, help="student: its run directory (a new one)")
     p.add_argument("--epochs", type=int, default=30)
     p.add_argument("--lr", type=float, default=1e-3)
     p.add_argument("--batch", type=int, default=2048)
@@ -394,34 +433,44 @@ def main(argv=None) -> None:
     p.add_argument("--seed", type=int, default=0)
     args = p.parse_args(argv)
     try:
-        teachers = _expand(args.teachers)
-        scenarios = pool_scenarios(args.n_plain, args.n_corner)
-        workers = checks.integer("--workers", args.workers, 1, 64)
-        if args.command == "prepare":
-            jobs = [(t, scenarios, args.cache, args.n_plain) for t in teachers]
-            with ProcessPoolExecutor(workers) as ex:
-                for run, a, n, b, m in ex.map(_prepare_one, jobs):
-                    print(f"{run}: completes {a} of the {n} plain and {b} of the {m} corner ones")
-            return
-        if args.init is None or args.out is None:
-            raise ValueError("student needs --init (one of the teachers) and --out")
-        import torch
+        with sigterm_as_interrupt():
+            teachers = _expand(args.teachers)
+            scenarios = pool_scenarios(args.n_plain, args.n_corner)
+            workers = checks.integer("--workers", args.workers, 1, 64)
+            check_paths(args.command, teachers, args.cache, args.init, args.out)
+            if args.command == "prepare":
+                jobs = [(t, scenarios, args.cache, args.n_plain) for t in teachers]
+                with process_pool(min(workers, len(jobs))) as ex:
+                    for run, a, n, b, m in ex.map(_prepare_one, jobs):
+                        print(f"{run}: completes {a} of the {n} plain and {b} of the {m} corner")
+                return
+            check_settings(
+                args.epochs, args.lr, args.batch, args.patch_weight, args.dagger_rounds, args.seed
+            )
+            if args.init not in teachers:
+                raise ValueError(
+                    f"--init must be one of the teachers {teachers}, got {args.init!r}"
+                )
+            init_config(args.init)
+            import torch
 
-        torch.set_num_threads(1)
-        rec = distill(
-            teachers,
-            args.init,
-            args.out,
-            scenarios,
-            cache=args.cache,
-            epochs=args.epochs,
-            lr=args.lr,
-            batch=args.batch,
-            patch_weight=args.patch_weight,
-            dagger_rounds=args.dagger_rounds,
-            seed=args.seed,
-        )
-        print(f"{args.out}: {rec['rounds'][-1]['pairs']} pairs; the student as ppo:{args.out}")
+            torch.set_num_threads(1)
+            rec = distill(
+                teachers,
+                args.init,
+                args.out,
+                scenarios,
+                cache=args.cache,
+                epochs=args.epochs,
+                lr=args.lr,
+                batch=args.batch,
+                patch_weight=args.patch_weight,
+                dagger_rounds=args.dagger_rounds,
+                seed=args.seed,
+            )
+            print(f"{args.out}: {rec['rounds'][-1]['pairs']} pairs; the student as ppo:{args.out}")
+    except KeyboardInterrupt as e:
+        raise SystemExit(interrupted(p.prog, e, "workers stopped")) from None
     except (ValueError, FileNotFoundError) as e:
         raise fail(p.prog, str(e)) from None
 
