@@ -7,6 +7,8 @@
   the gust needs all of its five columns, the turbulence at least ``turbulence_w20``.  A blank
   row, a row with more cells than the header, a repeated column or text in a numeric cell is
   refused with its line number.
+* Two scenarios that are one (the same seed, wind and options) are refused: a copy would be
+  counted as another deployment.
 
 Numbers go through :mod:`deploy_env.checks` (a string or a bool in a JSON file is not a number)
 and the environment's own option validation.
@@ -99,7 +101,22 @@ def validate_scenarios(scenarios: list, where: str) -> list:
         out.append(plain(s))
     if not out:
         raise ValueError(f"{where}: no scenarios")
+    _no_duplicates(out, where)
     return out
+
+
+def _no_duplicates(scenarios: list, where: str) -> None:
+    """ValueError if two scenarios are one (the same seed and options, the label aside): a
+    copy would count one deployment twice and narrow every interval."""
+    first: dict[str, int] = {}
+    for k, s in enumerate(scenarios):
+        key = json.dumps({kk: v for kk, v in s.items() if kk != "name"}, sort_keys=True)
+        if key in first:
+            raise ValueError(
+                f"{where}: scenario {k} repeats scenario {first[key]} (seed {s['seed']}, the same "
+                "wind and options): each scenario must be given once"
+            )
+        first[key] = k
 
 
 def _number(text: str, column: str, line: int, where: str) -> float:
