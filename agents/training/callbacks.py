@@ -17,24 +17,37 @@ from agents.policies.learned import LearnedPolicy
 from agents.training.checkpoint import save_model_files, vecnorm_of, write_checkpoint, write_json
 
 
-def _csv_rows_until(path: Path, step: int) -> tuple[list[str], list[list[str]]]:
-    """Header and the rows of an SB3 progress.csv logged at total_timesteps <= step."""
+def csv_rows_until(path: Path, step: int | None = None) -> tuple[list[str], list[list[str]]]:
+    """Header and the rows of an SB3 progress.csv logged at total_timesteps <= step (every row
+    if ``step`` is None); a ValueError naming the file if it is not one (not UTF-8 text, not
+    CSV, no ``time/total_timesteps`` column, a row's step not a number)."""
     if not path.is_file():
         return [], []
-    with open(path, newline="") as f:
-        rows = list(csv.reader(f))
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            rows = list(csv.reader(f))
+    except (UnicodeDecodeError, csv.Error) as e:
+        raise ValueError(f"--resume: {path} is not a progress.csv (not UTF-8 CSV: {e})") from None
     if not rows:
         return [], []
     header, body = rows[0], rows[1:]
-    col = header.index("time/total_timesteps") if "time/total_timesteps" in header else None
+    if "time/total_timesteps" not in header:
+        raise ValueError(f"--resume: {path} is not a progress.csv (no time/total_timesteps column)")
+    col = header.index("time/total_timesteps")
     kept = []
-    for r in body:
+    for line, r in enumerate(body, start=2):
+        cell = r[col] if col < len(r) else ""
         try:
-            if col is not None and col < len(r) and r[col] != "" and float(r[col]) > step:
-                continue
+            value = float(cell) if cell != "" else None
         except ValueError:
-            pass
-        kept.append(r)
+            value = math.nan
+        if len(r) > len(header) or (value is not None and not math.isfinite(value)):
+            raise ValueError(
+                f"--resume: {path} is not a progress.csv (line {line}: time/total_timesteps "
+                f"must be a number, got {cell!r}, or {len(r)} cells for {len(header)} columns)"
+            )
+        if step is None or value is None or value <= step:
+            kept.append(r)
     return header, kept
 
 
@@ -54,7 +67,7 @@ def make_logger(out: Path, stdout_every: int, resume_step: int | None, quiet: bo
                 super().write(key_values, key_excluded, step)
 
     path = out / "progress.csv"
-    header, rows = _csv_rows_until(path, resume_step) if resume_step is not None else ([], [])
+    header, rows = csv_rows_until(path, resume_step) if resume_step is not None else ([], [])
     csv_out = CSVOutputFormat(str(path))
     if header:
         w = csv.writer(csv_out.file, lineterminator="\n")

@@ -23,7 +23,11 @@ best validation score and ``progress.csv`` up to the checkpoint.
 
 Errors: a bad flag, hyperparameter, configuration or checkpoint file is one line on stderr
 (``train.py: error: ...``) and exit status 2, before any file is changed; SIGINT and SIGTERM
-keep the last checkpoint (exit status 130); ``--help`` writes nothing.
+keep the last checkpoint (exit status 130 / 143); ``--help`` writes nothing.  No output is
+written through a symbolic link, into another run's directory (without ``--resume`` or
+``--overwrite``) or over the ``--conf-file``; a refused ``--resume`` (a corrupt file of the run,
+a ``--timesteps`` below its steps, a checkpoint without the ``vecnormalize.pkl`` its
+normalization needs) leaves the run directory as it was.
 """
 
 from __future__ import annotations
@@ -35,13 +39,20 @@ import sys
 import time
 from pathlib import Path
 
-from agents.cliutil import CLIError, Parser, check_env_kwargs, sigterm_as_interrupt
+from agents.cliutil import (
+    CLIError,
+    Parser,
+    check_env_kwargs,
+    check_new_run_dir,
+    sigterm_as_interrupt,
+)
 from agents.policies.fixed_gamma import check_gamma
 from agents.policies.learned import ALGOS, ALIASES, canonical_algo
 from agents.scenarios.seeds import MAX_TRAIN_SEED, SEED_RANGES
 from agents.scenarios.sets import FAMILIES
 from agents.training.checkpoint import json_text
 from agents.training.hyperparams import (
+    check_algorithm_constraints,
     check_hyperparams,
     check_mirror_invariance,
     load_hyperparams,
@@ -56,7 +67,8 @@ from agents.training.run import (
     versions,
 )
 from deploy_env import checks
-from deploy_env.files import OutputPathError, atomic_write, check_output_path
+from deploy_env.cli import interrupt_status
+from deploy_env.files import OutputPathError, atomic_write, check_output_dir, check_outputs
 
 DEFAULT_EVAL_EPISODES = 200
 DEFAULT_VAL_EPISODES = 200
@@ -130,12 +142,10 @@ def _hp_item(text: str) -> tuple[str, object]:
 
 
 def _out_dir(text: str) -> Path:
-    p = Path(text)
-    if p.is_symlink() or (p.exists() and not p.is_dir()):
-        raise argparse.ArgumentTypeError(
-            f"--out {text}: exists and is not a directory; give a run directory"
-        )
-    return p
+    try:
+        return check_output_dir(text, "--out")
+    except OutputPathError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
 
 
 def _gamma_list(text: str) -> list[float]:
@@ -269,6 +279,59 @@ RESTORED = RUN_DEFINING + (
 )
 SAVED_ARGS = ("algo", "seed", "n_envs", "timesteps")  # a config.json without them is corrupt
 SAVED_HP = ("n_envs", "n_timesteps", "policy")
+RUN_OUTPUT_FILES = (
+    "config.json",
+    "results.json",
+    "model.zip",
+    "vecnormalize.pkl",
+    "progress.csv",
+    "best/model.zip",
+    "best/vecnormalize.pkl",
+    "checkpoints/latest.json",
+)
+RUN_OUTPUT_DIRS = ("best", "checkpoints", "tb")
+
+
+def check_saved_args(saved: dict) -> None:
+    """The ``args`` of a run's config.json that ``--resume`` takes, each checked as its flag
+    is (a ValueError naming ``args.<key>``): nothing of a corrupt config reaches the run."""
+    for key in ("seed", "n_envs", "timesteps"):
+        checks.integer(f"args.{key}", saved[key], *LIMITS[key])
+    for key in ("eval_episodes", "val_episodes", "eval_freq", "checkpoint_freq", "threads"):
+        if saved.get(key) is not None:
+            checks.integer(f"args.{key}", saved[key], *LIMITS[key])
+    if saved.get("variant") is not None:
+        checks.choice("args.variant", saved["variant"], sorted(FAMILIES))
+    if saved.get("oracle_step") is not None:
+        checks.number("args.oracle_step", saved["oracle_step"], 0.0, 120.0, lo_open=True)
+    gammas = saved.get("extra_gammas")
+    if gammas is not None:
+        if not isinstance(gammas, list):
+            raise ValueError(f"args.extra_gammas must be a list of gammas or null, got {gammas!r}")
+        for i, g in enumerate(gammas):
+            checks.number(f"args.extra_gammas[{i}]", g, 0.0, 180.0, unit="deg")
+    if saved.get("conf_file") is not None and not isinstance(saved["conf_file"], str):
+        raise ValueError(f"args.conf_file must be a path or null, got {saved['conf_file']!r}")
+    items = saved.get("hyperparams")
+    ok = items is None or (
+        isinstance(items, list)
+        and all(isinstance(x, list) and len(x) == 2 and isinstance(x[0], str) for x in items)
+    )
+    if not ok:
+        raise ValueError(f"args.hyperparams must be a list of [key, value] pairs, got {items!r}")
+
+
+def check_run_paths(args) -> None:
+    """The run directory's outputs by the one rule (:func:`deploy_env.files.check_outputs`):
+    no file or directory of it a symbolic link (its target would be written), none the
+    ``--conf-file``; a new run (neither --resume nor --overwrite) only where no run is."""
+    out = Path(args.out)
+    files = [(f"--out {name}", out / name) for name in RUN_OUTPUT_FILES]
+    dirs = [(f"--out {name}", out / name) for name in RUN_OUTPUT_DIRS]
+    check_outputs(files, [("--conf-file", args.conf_file)], dirs=[("--out", out), *dirs])
+    if not args.resume and not args.overwrite:
+        hint = "pass --resume to continue it, --overwrite to start afresh, or another --out"
+        check_new_run_dir(out, "--out", hint)
 
 
 def resolve_args(argv=None) -> tuple[argparse.Namespace, dict, set]:
@@ -290,16 +353,17 @@ def resolve_args(argv=None) -> tuple[argparse.Namespace, dict, set]:
             saved_hp = dict(saved_config["hyperparameters"])
         except (ValueError, KeyError, TypeError):
             parser.error(f"--resume: {cfg_path} is corrupt (no 'args' / 'hyperparameters')")
+        if not isinstance(saved_config.get("resumed", []), list):
+            parser.error(f"--resume: {cfg_path} is corrupt: 'resumed' must be a list of dates")
         missing = [f"args.{k}" for k in SAVED_ARGS if k not in saved]
         missing += [f"hyperparameters.{k}" for k in SAVED_HP if k not in saved_hp]
         if missing:
             parser.error(f"--resume: {cfg_path} is corrupt: it lacks {', '.join(missing)}")
         try:
             saved["algo"] = canonical_algo(saved["algo"])
-            for key in ("seed", "n_envs", "timesteps"):
-                lo, hi = LIMITS[key]
-                checks.integer(f"args.{key}", saved[key], lo, hi)
+            check_saved_args(saved)
             check_hyperparams(saved["algo"], saved_hp, f"{cfg_path} hyperparameters")
+            check_algorithm_constraints(saved["algo"], saved_hp, f"{cfg_path} hyperparameters")
         except ValueError as e:
             parser.error(f"--resume: {cfg_path} is corrupt: {e}")
         for key in RUN_DEFINING:
@@ -354,27 +418,21 @@ def resolve_args(argv=None) -> tuple[argparse.Namespace, dict, set]:
             parser.error(f"--{key.replace('_', '-')} must be in [{lo}, {hi}] (from the YAML)")
     hp["n_envs"] = args.n_envs
     hp["n_timesteps"] = args.timesteps
+    try:
+        check_algorithm_constraints(args.algo, hp, "--hyperparams / --n-envs")
+    except ValueError as e:
+        parser.error(str(e))
     if args.out is None:
         args.out = Path("runs") / args.algo
     try:
         args.out = Path(args.out)
-        for name in ("config.json", "results.json", "model.zip", "vecnormalize.pkl"):
-            check_output_path(args.out / name, "--out")
+        check_run_paths(args)
     except OutputPathError as e:
         parser.error(str(e))
     if args.eval_freq is None:
         args.eval_freq = max(1, args.timesteps // 20)
     if args.checkpoint_freq is None:
         args.checkpoint_freq = max(1, args.timesteps // 10)
-    if (
-        not args.resume
-        and not args.overwrite
-        and (args.out / "checkpoints" / "latest.json").exists()
-    ):
-        parser.error(
-            f"--out {args.out} already holds a run; pass --resume to continue it, --overwrite "
-            "to start afresh, or another --out"
-        )
     return args, hp, explicit
 
 
@@ -442,13 +500,13 @@ def main(argv=None, on_validate=None) -> dict:
         except (FileNotFoundError, ValueError) as e:
             print(f"train.py: error: {e}", file=sys.stderr)
             raise SystemExit(2) from None
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as e:
             print(
                 f"\ninterrupted; the last checkpoint in {args.out / 'checkpoints'} is kept: "
                 f"continue with  python train.py --out {args.out} --resume",
                 file=sys.stderr,
             )
-            raise SystemExit(130) from None
+            raise SystemExit(interrupt_status(e)) from None
         result = {k: v for k, v in info.items() if k != "model"}
         try:
             if not args.no_final_eval:
@@ -461,12 +519,12 @@ def main(argv=None, on_validate=None) -> dict:
             result["total_seconds"] = time.perf_counter() - t0
             result["total_cpu_seconds"] = time.process_time() - cpu0
             atomic_write(args.out / "results.json", json_text(result), "results.json")
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as e:
             print(
                 f"\ninterrupted during the final comparison; the trained model is in {args.out}",
                 file=sys.stderr,
             )
-            raise SystemExit(130) from None
+            raise SystemExit(interrupt_status(e)) from None
     print(
         f"\n{args.out}: {result['num_timesteps']} timesteps, training {info['train_seconds']:.0f} s"
         f", total {result['total_seconds']:.0f} s wall ({result['total_cpu_seconds']:.0f} s CPU); "

@@ -38,8 +38,16 @@ def load_hyperparams(algo: str, path: str | os.PathLike | None = None) -> dict:
     for key in ("n_envs", "n_timesteps", "policy"):
         if key not in hp:
             raise ValueError(f"hyperparameter file {p}: {ENV_ID} lacks {key!r}")
-    hp["n_envs"] = int(hp["n_envs"])
-    hp["n_timesteps"] = int(float(hp["n_timesteps"]))
+    from deploy_env import checks
+
+    hp["n_envs"] = checks.integer(f"hyperparameter file {p}: n_envs", hp["n_envs"], 1)
+    steps = checks.number(f"hyperparameter file {p}: n_timesteps", hp["n_timesteps"], 1.0)
+    if steps != int(steps):
+        raise ValueError(
+            f"hyperparameter file {p}: n_timesteps must be a whole number of steps, "
+            f"got {hp['n_timesteps']!r}"
+        )
+    hp["n_timesteps"] = int(steps)
     return hp
 
 
@@ -228,6 +236,37 @@ def check_hyperparams(algo: str, hp: dict, source: str = "hyperparameters") -> d
         except ValueError as e:
             raise ValueError(f"{source} {e}") from None
     return hp
+
+
+ADVANTAGE_NORMALIZING = ("ppo",)
+"""The algorithms for which SB3 asserts ``batch_size > 1`` and ``n_steps * n_envs > 1`` (their
+advantage normalization, on by default)."""
+
+
+def check_algorithm_constraints(algo: str, hp: dict, source: str = "hyperparameters") -> None:
+    """The constraints SB3 asserts when it builds the algorithm, on the whole hyperparameters
+    (``n_envs`` resolved), checked before it sees them: a ValueError naming the keys.  PPO
+    (advantage normalization on): ``batch_size`` >= 2 and ``n_steps * n_envs`` >= 2."""
+    name = canonical_algo(algo)
+    if name not in ADVANTAGE_NORMALIZING or hp.get("normalize_advantage") is False:
+        return
+    cls = algo_class(algo)
+    import inspect
+
+    params = inspect.signature(cls.__init__).parameters
+    n_steps = hp.get("n_steps", params["n_steps"].default)
+    batch = hp.get("batch_size", params["batch_size"].default)
+    n_envs = hp.get("n_envs", 1)
+    if batch is not None and batch < 2:
+        raise ValueError(
+            f"{source} batch_size must be >= 2 for {name} (its advantage is normalized over "
+            f"each mini-batch), got {batch}"
+        )
+    if n_steps * n_envs < 2:
+        raise ValueError(
+            f"{source} n_steps * n_envs must be >= 2 for {name} (its advantage is normalized "
+            f"over the rollout), got n_steps {n_steps} * n_envs {n_envs}"
+        )
 
 
 def check_mirror_invariance(hp: dict, source: str = "hyperparameters") -> None:

@@ -46,7 +46,7 @@ from agents.policies.learned import (
 from agents.policies.oracle import best_constant, evaluate_oracle
 from agents.scenarios.seeds import SEED_RANGES, check_training_seed
 from agents.scenarios.sets import FAMILIES, family_set_name, sampled_scenarios
-from agents.training.callbacks import Run, make_callback, make_logger
+from agents.training.callbacks import Run, csv_rows_until, make_callback, make_logger
 from agents.training.checkpoint import (
     check_vecnormalize,
     latest_checkpoint,
@@ -175,12 +175,26 @@ def _git_state() -> dict | None:
 
 
 # ------------------------------------------------------------------------------ training
-def load_resume(out: Path):
-    """The latest checkpoint of ``out``, every file of it checked: (dir, state)."""
+def load_resume(out: Path, hp: dict, timesteps: int):
+    """The latest checkpoint of ``out``, every file of it checked before anything is written:
+    (dir, state).  A ValueError naming the file if one is corrupt, if the run normalizes its
+    observations and the checkpoint has no vecnormalize.pkl, if progress.csv is not one, or if
+    ``timesteps`` is below the steps the checkpoint has done."""
     d = latest_checkpoint(out)
     state = load_state(d)
     if (d / VECNORM_FILE).exists():
         check_vecnormalize(d / VECNORM_FILE)
+    elif normalize_kwargs(hp) is not None:
+        raise ValueError(
+            f"--resume: {d / VECNORM_FILE} is missing: the run normalizes its observations, and "
+            "fresh statistics would not be the model's"
+        )
+    if timesteps < int(state["num_timesteps"]):
+        raise ValueError(
+            f"--resume: --timesteps {timesteps} is below the {state['num_timesteps']} steps the "
+            f"run has done ({d / 'state.pkl'}); give at least {state['num_timesteps']}"
+        )
+    csv_rows_until(out / "progress.csv")
     return d, state
 
 
@@ -206,7 +220,7 @@ def train(args, hp, config: dict, on_validate=None) -> dict:
     for s in (args.seed, args.seed + args.n_envs - 1):
         check_training_seed(s)
     out: Path = args.out
-    resume = load_resume(out) if args.resume else None
+    resume = load_resume(out, hp, args.timesteps) if args.resume else None
     if resume is not None:
         resume_dir, state = resume
         vn_path = resume_dir / VECNORM_FILE
