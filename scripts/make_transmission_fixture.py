@@ -5,7 +5,7 @@ Made on the model before the finite-torque transmission (commit b0f80f7); the te
 checks that ``transmission_torque_capacity = math.inf`` reproduces it bit for bit.  A later
 change to the dynamics (aerodynamics, locks) changes these trajectories: regenerate the
 fixture on the tree *before* that change is combined with a clutch change, with
-``python scripts/make_transmission_fixture.py``.
+``python scripts/make_transmission_fixture.py [--out PATH]`` (``--help`` writes nothing).
 """
 
 from __future__ import annotations
@@ -16,7 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from deploy_env import AircraftParams
+from deploy_env import AircraftParams, cli
+from deploy_env.files import atomic_path
 from deploy_env.physics.simulate import Schedule, simulate
 
 OUT = Path(__file__).resolve().parents[1] / "tests" / "data" / "rigid_transmission_fixture.npz"
@@ -64,15 +65,20 @@ def run_cases() -> dict:
     return out
 
 
-def main() -> None:
+def main(argv=None) -> int:
+    ap = cli.Parser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", type=cli.output_file, default=OUT, help="the fixture (.npz)")
+    args = ap.parse_args(argv)
     arrays = {}
     for name, (time, states, metrics) in run_cases().items():
         arrays[f"{name}/time"] = time
         arrays[f"{name}/states"] = states
         arrays[f"{name}/metrics"] = metrics
-    np.savez_compressed(OUT, **arrays)
-    print(f"wrote {OUT}")
+    with atomic_path(args.out, "--out", suffix=".npz") as tmp:
+        np.savez_compressed(tmp, **arrays)
+    print(f"wrote {args.out}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(cli.run(main))

@@ -42,7 +42,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from agents import training
-from agents.cliutil import Parser, fail, sigterm_as_interrupt
+from agents.cliutil import Parser, fail, interrupted, sigterm_as_interrupt
 from agents.policies.learned import ENV_ID, canonical_algo
 from agents.training.hyperparams import load_hyperparams
 from agents.training.run import VALIDATION_RANGE
@@ -57,7 +57,8 @@ from agents.training.tuning import (
     trial_rows,
     yaml_params,
 )
-from deploy_env.files import OutputPathError, atomic_write, check_output_path
+from deploy_env.cli import Terminated
+from deploy_env.files import OutputPathError, atomic_write, check_outputs
 
 PROG = "scripts/tune.py"
 # the flags that define a trial's score: every worker of a study must share them
@@ -93,9 +94,9 @@ def run_trial(args, number: int, hp: dict, report=None) -> dict:
     ]
     try:
         return training.main(argv, on_validate=report)
-    except SystemExit as e:  # train.py's own exits: 130 interrupted, 2 refused
-        if e.code == 130:
-            raise KeyboardInterrupt from None
+    except SystemExit as e:  # train.py's own exits: 130 / 143 interrupted, 2 refused
+        if e.code in (130, 143):
+            raise (Terminated() if e.code == 143 else KeyboardInterrupt()) from None
         raise RuntimeError(f"train.py refused trial {number} (exit status {e.code})") from None
 
 
@@ -103,13 +104,9 @@ def main(argv=None) -> None:
     with sigterm_as_interrupt():
         try:
             _main(argv)
-        except KeyboardInterrupt:
-            print(
-                f"{PROG}: interrupted; the study keeps its finished trials (run the same "
-                "command with a --storage to continue it)",
-                file=sys.stderr,
-            )
-            raise SystemExit(130) from None
+        except KeyboardInterrupt as e:
+            what = "the study keeps its finished trials (run the same command with a --storage "
+            raise SystemExit(interrupted(PROG, e, what + "to continue it)")) from None
         except RuntimeError as e:
             print(f"{PROG}: error: {e}", file=sys.stderr)
             raise SystemExit(1) from None
@@ -166,11 +163,13 @@ def check_args(args) -> None:
     if args.study_name is not None and not args.study_name.strip():
         raise fail(PROG, "--study-name must not be empty")
     args.out = args.out or Path("runs") / f"tune_{args.algo}"
+    journal = args.storage if args.storage and "://" not in args.storage else None
     try:
-        if args.out.exists() and not args.out.is_dir():
-            raise OutputPathError(f"--out {args.out}: is not a directory")
-        check_output_path(args.out / "best.yml", "--out")
-        check_output_path(args.out / "trials.csv", "--out")
+        check_outputs(
+            [("--out", args.out / "best.yml"), ("--out", args.out / "trials.csv")],
+            [("--storage", journal)],
+            dirs=[("--out", args.out)],
+        )
     except OutputPathError as e:
         raise fail(PROG, str(e)) from None
 

@@ -16,10 +16,11 @@ from __future__ import annotations
 
 import csv
 import json
-import sys
 from pathlib import Path
 
-from agents.cliutil import Parser, fail, sigterm_as_interrupt
+from agents.cliutil import Parser, fail, interrupted, sigterm_as_interrupt
+from agents.policies.learned import canonical_algo
+from deploy_env import checks
 
 PROG = "scripts/tune_rescore.py"
 
@@ -28,9 +29,45 @@ def main(argv=None) -> None:
     with sigterm_as_interrupt():
         try:
             _main(argv)
-        except KeyboardInterrupt:
-            print(f"{PROG}: interrupted", file=sys.stderr)
-            raise SystemExit(130) from None
+        except KeyboardInterrupt as e:
+            raise SystemExit(interrupted(PROG, e, "nothing written")) from None
+
+
+def read_study(out: Path) -> tuple[list, dict, int, str]:
+    """The completed trials (rows of trials.csv), their run directories of tune.py's ``out``, the selection's validation
+    episodes and the algorithm, every file checked (a ValueError naming the file and field)."""
+    table = out / "trials.csv"
+    if not table.is_file():
+        raise ValueError(f"--out {out}: no trials.csv (not a tune.py study)")
+    try:
+        with open(table, newline="", encoding="utf-8") as f:
+            rows = list(csv.DictReader(f))
+        rows = [r for r in rows if r["state"] == "complete"]
+        dirs = {r["trial"]: out / f"trial_{int(r['trial']):03d}" for r in rows}
+        for r in rows:
+            float(r["value"]), r["source"].strip()
+    except (UnicodeDecodeError, csv.Error) as e:
+        raise ValueError(f"{table}: not a tune.py trials.csv ({e})") from None
+    except (KeyError, TypeError, ValueError) as e:
+        raise ValueError(
+            f"{table}: not a tune.py trials.csv (a column of 'state', "
+            f"'trial' (an integer), 'value' (a number), 'source' is missing or bad: {e})"
+        ) from None
+    if not rows:
+        raise ValueError(f"--out {out}: no completed trial in trials.csv")
+    for d in dirs.values():
+        if not (d / "best" / "model.zip").is_file() or not (d / "config.json").is_file():
+            raise ValueError(f"--out {out}: {d} lacks best/model.zip or config.json")
+    cfg = next(iter(dirs.values())) / "config.json"
+    try:
+        config = json.loads(cfg.read_text())
+        n_sel = checks.integer(f"{cfg}: args.val_episodes", config["args"]["val_episodes"], 1)
+        algo = canonical_algo(config["args"]["algo"])
+    except (KeyError, TypeError) as e:
+        raise ValueError(f"{cfg}: not a train.py config.json (no args.{e})") from None
+    except ValueError as e:
+        raise ValueError(f"{cfg}: {e}") from None
+    return rows, dirs, n_sel, algo
 
 
 def _main(argv=None) -> None:
@@ -43,16 +80,10 @@ def _main(argv=None) -> None:
     table = args.out / "trials.csv"
     if not table.is_file():
         raise fail(PROG, f"--out {args.out}: no trials.csv (not a tune.py study)")
-    with open(table, newline="") as f:
-        rows = [r for r in csv.DictReader(f) if r["state"] == "complete"]
-    if not rows:
-        raise fail(PROG, f"--out {args.out}: no completed trial in trials.csv")
-    dirs = {r["trial"]: args.out / f"trial_{int(r['trial']):03d}" for r in rows}
-    for d in dirs.values():
-        if not (d / "best" / "model.zip").is_file() or not (d / "config.json").is_file():
-            raise fail(PROG, f"--out {args.out}: {d} lacks best/model.zip or config.json")
-    config = json.loads(next(iter(dirs.values())).joinpath("config.json").read_text())
-    n_sel, algo = int(config["args"]["val_episodes"]), config["args"]["algo"]
+    try:
+        rows, dirs, n_sel, algo = read_study(args.out)
+    except ValueError as e:
+        raise fail(PROG, str(e)) from None
 
     import numpy as np
 

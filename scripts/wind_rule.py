@@ -17,11 +17,10 @@ from __future__ import annotations
 
 import itertools
 import json
-import sys
 
 import numpy as np
 
-from agents.cliutil import Parser, fail, sigterm_as_interrupt
+from agents.cliutil import Parser, fail, interrupted, sigterm_as_interrupt
 from agents.evaluation import evaluate
 from agents.policies.fixed_gamma import GammaSweep
 from agents.policies.oracle import best_constant, evaluate_oracle
@@ -63,9 +62,8 @@ def main(argv=None) -> dict:
     with sigterm_as_interrupt():
         try:
             return _run(args)
-        except KeyboardInterrupt:
-            print(f"{PROG}: interrupted; nothing written", file=sys.stderr)
-            raise SystemExit(130) from None
+        except KeyboardInterrupt as e:
+            raise SystemExit(interrupted(PROG, e)) from None
 
 
 def _run(args) -> dict:

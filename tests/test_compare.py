@@ -52,7 +52,10 @@ def test_the_difference_is_the_benchmarks_paired_interval(tmp_path, capsys):
     "argv, words",
     [
         (["a", "nothere"], "no policy 'nothere' in the run; it has ['a', 'b', 'best-constant']"),
-        (["a", "b", "--bootstrap-reps", "0"], "--bootstrap-reps: must be an integer in [1, 100000]"),
+        (
+            ["a", "b", "--bootstrap-reps", "0"],
+            "--bootstrap-reps: must be an integer in [1, 100000]",
+        ),
     ],
 )
 def test_bad_arguments_are_one_line(tmp_path, capsys, argv, words):
