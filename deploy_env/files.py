@@ -162,7 +162,7 @@ def check_outputs(outputs, inputs=(), dirs=()) -> None:
             if _same_file(real, other_real):
                 raise OutputPathError(f"{what} {p}: is also the output {other}; give two paths")
         seen[real] = f"{what} {p}"
-    for what, p in outputs + dirs:
+    for what, p in dirs + outputs:
         real = _real(p)
         for in_what, q in inputs:
             q_real = _real(q)

@@ -4,7 +4,9 @@
 
 Each ``tests/test_*.py`` that defines a module-level ``BAD_INPUT_CASES`` contributes its rows:
 ``(what, call, exception type, regex)``; ``call()`` must raise the exception, and the table shows
-its message (the test of that file checks the regex, one test per row).  Test modules are
+its message (the test of that file checks the regex, one test per row).  A module that also
+defines ``BAD_INPUT_COMMANDS`` (command names, the prefixes of its rows' ``what``) has its rows
+in a section per command, in that order (a row of no listed command under "other").  Test modules are
 imported by pytest's own collection (so their imports of each other work as under pytest).
 A row whose call raises nothing, or something else, is an error (exit status 1).  ``--check``
 compares instead of writing (exit 1 if the file is stale).
@@ -25,6 +27,7 @@ from deploy_env.files import atomic_write
 
 ROOT = Path(__file__).resolve().parents[1]
 NAME = "BAD_INPUT_CASES"
+COMMANDS = "BAD_INPUT_COMMANDS"
 
 
 def _defines_cases(path: Path) -> bool:
@@ -39,7 +42,8 @@ def _defines_cases(path: Path) -> bool:
 
 
 def collect_cases(tests_dir: Path = ROOT / "tests") -> dict[str, list]:
-    """{test file name: its BAD_INPUT_CASES}, the modules imported by pytest's collection."""
+    """{test file name: its BAD_INPUT_CASES}, the modules imported by pytest's collection;
+    the rows of a module with BAD_INPUT_COMMANDS as {command: rows} (:func:`by_command`)."""
     import pytest
 
     files = sorted(p for p in tests_dir.glob("test_*.py") if _defines_cases(p))
@@ -50,7 +54,10 @@ def collect_cases(tests_dir: Path = ROOT / "tests") -> dict[str, list]:
             for item in items:
                 mod = getattr(item, "module", None)
                 if mod is not None and hasattr(mod, NAME):
-                    modules[Path(mod.__file__).name] = getattr(mod, NAME)
+                    cases = getattr(mod, NAME)
+                    if hasattr(mod, COMMANDS):
+                        cases = by_command(cases, getattr(mod, COMMANDS))
+                    modules[Path(mod.__file__).name] = cases
 
     with contextlib.redirect_stdout(io.StringIO()):
         code = pytest.main(
@@ -60,6 +67,16 @@ def collect_cases(tests_dir: Path = ROOT / "tests") -> dict[str, list]:
     if code not in (0, 5):
         raise ValueError(f"collecting {', '.join(f.name for f in files)} failed (pytest {code})")
     return {name: modules[name] for name in sorted(modules)}
+
+
+def by_command(cases: list, commands) -> dict[str, list]:
+    """The rows grouped by command: each under the longest of ``commands`` that its ``what``
+    starts with (in the order of ``commands``), else under "other"."""
+    groups: dict[str, list] = {c: [] for c in commands}
+    for case in cases:
+        match = [c for c in commands if case[0].startswith(c)]
+        groups.setdefault(max(match, key=len) if match else "other", []).append(case)
+    return {c: rows for c, rows in groups.items() if rows}
 
 
 _TMP = re.compile(re.escape(tempfile.gettempdir()) + r"/[^/\s:]+")
@@ -74,8 +91,18 @@ def _cell(text: str) -> str:
 def table(cases: dict[str, list]) -> tuple[str, int]:
     """The markdown document and the number of rows; ValueError if a row is not refused."""
     rows, count = [], 0
+    sections = []
     for name, items in cases.items():
-        rows += ["", f"## {name}", "", "| input | error | message |", "|---|---|---|"]
+        if isinstance(items, dict):
+            sections += [(f"## {name}", [])]
+            sections += [(f"### {command}", rows_) for command, rows_ in items.items()]
+        else:
+            sections.append((f"## {name}", items))
+    for heading, items in sections:
+        rows += ["", heading]
+        if not items:
+            continue
+        rows += ["", "| input | error | message |", "|---|---|---|"]
         for what, call, exc, _pattern in items:
             try:
                 call()
@@ -84,10 +111,10 @@ def table(cases: dict[str, list]) -> tuple[str, int]:
                 count += 1
             except Exception as err:  # noqa: BLE001  (reported, not hidden)
                 raise ValueError(
-                    f"{name}: {what!r} raised {type(err).__name__}, not {exc.__name__}: {err}"
+                    f"{heading}: {what!r} raised {type(err).__name__}, not {exc.__name__}: {err}"
                 ) from None
             else:
-                raise ValueError(f"{name}: {what!r} was accepted (no {exc.__name__} raised)")
+                raise ValueError(f"{heading}: {what!r} was accepted (no {exc.__name__} raised)")
     head = [
         "# Bad input and its messages",
         "",

@@ -894,8 +894,9 @@ def test_every_row_is_in_the_generated_table():
     from pathlib import Path
 
     import test_cli
+    import test_cli_bad_input
 
     doc = (Path(__file__).resolve().parents[1] / "docs" / "bad_input.md").read_text()
-    for cases in (BAD_INPUT_CASES, test_cli.BAD_INPUT_CASES):
+    for cases in (BAD_INPUT_CASES, test_cli.BAD_INPUT_CASES, test_cli_bad_input.BAD_INPUT_CASES):
         for what, *_ in cases:
             assert f"| {' '.join(what.split())} |" in doc, f"{what!r} missing: regenerate the table"

@@ -86,7 +86,7 @@ BAD_INPUT_CASES = [
         "figures --out an existing file",
         _figures("--out", "README.md"),
         CommandError,
-        r"--out: README.md: exists and is not a directory",
+        r"--out: .*README.md: exists and is not a directory",
     ),
     (
         "bench_env --seconds 0",

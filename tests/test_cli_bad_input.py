@@ -3,8 +3,9 @@ a bad argument or a bad file is one line naming it on stderr, exit status 2, no 
 nothing written.
 
 ``BAD_INPUT_CASES`` has the shape of tests/test_bad_input.py's ``CASES`` (what, call, exception
-type, message regex), so that scripts/bad_input_table.py can list them: each call runs a command
-line in-process and raises :class:`Refused` (a ``SystemExit`` whose text is the stderr line).
+type, message regex), so that scripts/bad_input_table.py can list them (a section per command of
+``BAD_INPUT_COMMANDS``): each call runs a command line in-process and raises :class:`Refused`
+(a ``SystemExit`` whose text is the stderr line).
 """
 
 from __future__ import annotations
@@ -113,6 +114,21 @@ def broken_run(how: str) -> Path:
         (ck / "state.pkl").write_bytes(b"\x80\x04 this is not a pickle")
     elif how == "vecnormalize":
         (ck / "vecnormalize.pkl").write_bytes(b"")
+    elif how == "no_vecnormalize":
+        (ck / "vecnormalize.pkl").unlink()
+    elif how == "config_value":
+        cfg = json.loads((out / "config.json").read_text())
+        cfg["args"]["eval_episodes"] = "abc"
+        (out / "config.json").write_text(json.dumps(cfg))
+    elif how == "progress":
+        (out / "progress.csv").write_bytes(b"\xff\xfe\x00 garbage\n")
+    elif how == "progress_columns":
+        (out / "progress.csv").write_text("a,b\n1,2\n")
+    elif how == "progress_link":
+        target = out.parent / f"{out.name}_elsewhere.csv"
+        target.write_text("keep me\n")
+        (out / "progress.csv").unlink()
+        os.symlink(target, out / "progress.csv")
     return out
 
 
@@ -148,6 +164,138 @@ def _json_file(data) -> Path:
     p.write_text(json.dumps(data))
     return p
 
+
+def compare(*argv):
+    from agents.benchmark.compare import main
+
+    run_cli(main, list(argv))
+
+
+def union(*argv):
+    from agents.benchmark.union import main
+
+    run_cli(main, list(argv))
+
+
+def plots(*argv):
+    from agents.benchmark.plots import main
+
+    run_cli(main, list(argv))
+
+
+def distill(*argv):
+    from agents.training.distill import main
+
+    run_cli(main, list(argv))
+
+
+def results_doc(**changes) -> dict:
+    """A small benchmark ``--json`` (two policies, two scenarios) with ``changes`` applied:
+    ``{"path.to.key": value}`` (dots and list indices; the value DELETE removes the key)."""
+    rec = {"return": 1.0, "success": True, "failure": None, "gamma": 0.0, "I_B": 0.1, "I_C": 0.1}
+    rec |= {"completion_time": 0.3, "transmission_impulse": 0.0, "peak_roll_deg": 1.0}
+    res = {
+        "scenario_set": {"name": "s", "sha256": "abc"},
+        "scenarios": [{"seed": 1, "wind": [0.0, 1.0, 0.0]}, {"seed": 2, "wind": [0.0, 2.0, 0.0]}],
+        "policies": [
+            {"label": "a", "kind": "fixed", "gamma_deg": 0.0,
+             "success_rate": {"value": 1.0, "ci": [0.3, 1.0]}},
+            {"label": "b", "kind": "oracle", "success_rate": {"value": 1.0, "ci": [0.3, 1.0]}},
+        ],
+        "episodes": {"a": [[dict(rec), dict(rec)]], "b": [[dict(rec), dict(rec)]]},
+    }  # fmt: skip
+    doc = {"results": res}
+    for path, value in changes.items():
+        *head, last = path.split(".")
+        node = doc
+        for k in head:
+            node = node[int(k)] if isinstance(node, list) else node[k]
+        key = int(last) if isinstance(node, list) else last
+        if value is DELETE:
+            del node[key]
+        else:
+            node[key] = value
+    return doc
+
+
+DELETE = object()
+
+
+def results_file(**changes) -> str:
+    p = _scratch() / "bench.json"
+    p.write_text(json.dumps(results_doc(**changes)))
+    return str(p)
+
+
+def deep_file() -> str:
+    p = _scratch() / "deep.json"
+    p.write_text("[" * 100_000 + "]" * 100_000)
+    return str(p)
+
+
+def fake_runs() -> tuple[Path, Path]:
+    """Two directories that look like train.py runs (config.json, model.zip, vecnormalize.pkl):
+    enough for the checks made before any work."""
+    root = _scratch()
+    for name in ("a", "b"):
+        (root / name).mkdir()
+        for f in ("config.json", "model.zip", "vecnormalize.pkl"):
+            (root / name / f).write_text("{}\n")
+    return root / "a", root / "b"
+
+
+def yaml_file(body: str, name: str = "hp.yml", where: Path | None = None) -> str:
+    p = (where or _scratch()) / name
+    p.write_text(f"deploy_env/WingDeploy-v2:\n{body}")
+    return str(p)
+
+
+def linked_dir() -> Path:
+    """A symbolic link to an empty directory."""
+    d = _scratch()
+    (d / "real").mkdir()
+    os.symlink(d / "real", d / "link")
+    return d / "link"
+
+
+def scenario_file(n_copies: int = 1) -> str:
+    s = [{"seed": 1, "wind": [0.0, 3.0, 0.0]}] * n_copies + [{"seed": 2, "wind": [0.0, 5.0, 0.0]}]
+    return str(_json_file(s))
+
+
+def trials_csv(text: str) -> str:
+    d = _scratch()
+    (d / "trials.csv").write_bytes(text.encode("latin-1"))
+    return str(d)
+
+
+def tiny_yaml_run_dir() -> tuple[str, str]:
+    """An empty --out and a --conf-file inside it (named like one of the run's outputs)."""
+    out = _scratch() / "run"
+    out.mkdir()
+    conf = yaml_file("  n_envs: 2\n  n_timesteps: 128\n  policy: MlpPolicy\n", "results.json", out)
+    return str(out), conf
+
+
+BAD_INPUT_COMMANDS = [
+    "train.py",
+    "benchmark",
+    "scenario CSV",
+    "scenario JSON",
+    "compare",
+    "union",
+    "plots",
+    "headroom",
+    "distill prepare",
+    "distill student",
+    "scripts/tune.py",
+    "scripts/tune_rescore.py",
+    "scripts/wind_rule.py",
+    "scripts/bench_eval.py",
+    "scripts/make_transmission_fixture.py",
+]
+"""The commands of the rows (the prefixes of their ``what``): a section each in
+docs/bad_input.md."""
 
 BAD_INPUT_CASES = [
     # --- train.py
@@ -367,7 +515,7 @@ BAD_INPUT_CASES = [
         "scripts/tune.py --out an existing file",
         lambda: script("tune", "--out", existing_file()),
         SystemExit,
-        r"^scripts/tune.py: error: --out .*afile: is not a directory",
+        r"^scripts/tune.py: error: --out .*afile: exists and is not a directory",
     ),
     (
         "scripts/wind_rule.py --episodes 0",
@@ -422,7 +570,333 @@ BAD_INPUT_CASES = [
         "headroom --json a directory",
         lambda: headroom("--json", str(_scratch())),
         SystemExit,
-        r"error: output .*: is a directory",
+        r"error: --json .*: is a directory",
+    ),
+    # --- the examples of the one rule of outputs and inputs
+    (
+        "benchmark --json the --scenarios file",
+        lambda: bench("--policies", "fixed:0", "--scenarios", (f := scenario_file()), "--json", f),
+        SystemExit,
+        r"error: --json .*s.json: is the input --scenarios .*s.json; an output must not replace",
+    ),
+    (
+        "benchmark --markdown the same file as --json",
+        lambda: bench("--policies", "fixed:0", "--json", (f := existing_file()), "--markdown", f),
+        SystemExit,
+        r"error: --markdown .*afile: is also the output --json .*afile; give two paths",
+    ),
+    (
+        "benchmark --json in a symbolically linked directory",
+        lambda: bench("--policies", "fixed:0", "--json", str(linked_dir() / "out.json")),
+        SystemExit,
+        r"error: --json .*link/out.json: its directory .*link is a symbolic link",
+    ),
+    (
+        "benchmark --plots a symbolic link to a directory",
+        lambda: bench("--policies", "fixed:0", "--plots", str(linked_dir())),
+        SystemExit,
+        r"error: --plots .*link: exists and is not a directory \(a symbolic link\)",
+    ),
+    (
+        "benchmark --json inside a --policies run directory",
+        lambda: bench("--policies", f"ppo:{ppo_run()}", "--json", str(ppo_run() / "b.json")),
+        SystemExit,
+        r"error: --json .*b.json: lies inside the input --policies ppo:",
+    ),
+    (
+        "scenario JSON with the same scenario three times",
+        lambda: bench("--policies", "fixed:0", "--scenarios", scenario_file(3)),
+        SystemExit,
+        r"error: --scenarios: .*s.json: scenario 1 repeats scenario 0 \(seed 1, the same wind",
+    ),
+    (
+        "benchmark --bootstrap-reps absurd",
+        lambda: bench("--policies", "fixed:0", "--bootstrap-reps", "10000000000"),
+        SystemExit,
+        r"error: argument --bootstrap-reps: must be an integer in \[1, 100000\], got '1e*0+'",
+    ),
+    (
+        "compare: a return that is a string",
+        lambda: compare(results_file(**{"results.episodes.a.0.1.return": "a"}), "a", "b"),
+        SystemExit,
+        r"compare: error: .*bench.json: not a benchmark --json: "
+        r"results.episodes\['a'\]\[0\]\[1\].return must be a finite number, got 'a'",
+    ),
+    (
+        "compare: a run that is null",
+        lambda: compare(results_file(**{"results.episodes.b.0": None}), "a", "b"),
+        SystemExit,
+        r"results.episodes\['b'\]\[0\] must be a list of at least 1 item\(s\), got None",
+    ),
+    (
+        "compare: no episodes",
+        lambda: compare(results_file(**{"results.episodes": DELETE}), "a", "b"),
+        SystemExit,
+        r"compare: error: .*bench.json: not a benchmark --json: results lacks 'episodes'",
+    ),
+    (
+        "compare: a success that is a number",
+        lambda: compare(results_file(**{"results.episodes.a.0.0.success": 1}), "a", "b"),
+        SystemExit,
+        r"results.episodes\['a'\]\[0\]\[0\].success must be true or false, got 1",
+    ),
+    (
+        "compare: a document nested 100000 deep",
+        lambda: compare(deep_file(), "a", "b"),
+        SystemExit,
+        r"compare: error: .*deep.json: not a benchmark --json \(nested too deeply\)",
+    ),
+    (
+        "compare --bootstrap-reps 0",
+        lambda: compare(results_file(), "a", "b", "--bootstrap-reps", "0"),
+        SystemExit,
+        r"compare: error: argument --bootstrap-reps: must be an integer in \[1, 100000\]",
+    ),
+    (
+        "union: a scenario set without its sha256",
+        lambda: union(results_file(**{"results.scenario_set.sha256": DELETE})),
+        SystemExit,
+        r"union: error: .*bench.json: not a benchmark --json: results.scenario_set lacks 'sha256'",
+    ),
+    (
+        "union: a wind of two numbers",
+        lambda: union(results_file(**{"results.scenarios.1.wind": [0.0, 1.0]})),
+        SystemExit,
+        r"results.scenarios\[1\].wind must be a list of at least 3 item\(s\), got \[0.0, 1.0\]",
+    ),
+    (
+        "union: a run shorter than the scenarios",
+        lambda: union(results_file(**{"results.episodes.b.0": [{"return": 1.0, "success": True}]})),
+        SystemExit,
+        r"results.episodes\['b'\]\[0\] has 1 records for the 2 scenarios",
+    ),
+    (
+        "union: a seed that is a string",
+        lambda: union(results_file(**{"results.scenarios.0.seed": "1"})),
+        SystemExit,
+        r"results.scenarios\[0\].seed must be an integer in \[0, inf\).*'1'",
+    ),
+    (
+        "plots: a success rate that is null",
+        lambda: plots(results_file(**{"results.policies.1.success_rate": None}), str(_scratch())),
+        SystemExit,
+        r"plots: error: .*bench.json: not a benchmark --json: "
+        r"results.policies\[1\].success_rate must be an object, got None",
+    ),
+    (
+        "plots: a policy without its episodes",
+        lambda: plots(results_file(**{"results.episodes.b": DELETE}), str(_scratch())),
+        SystemExit,
+        r"results.policies\[1\]: policy 'b' has no episodes\['b'\]",
+    ),
+    (
+        "plots: a success without its completion time",
+        lambda: plots(
+            results_file(**{"results.episodes.a.0.0.completion_time": None}), str(_scratch())
+        ),
+        SystemExit,
+        r"results.episodes\['a'\]\[0\]\[0\].completion_time must be a finite number, got None",
+    ),
+    (
+        "plots: DIR the results file",
+        lambda: plots((f := results_file()), f),
+        SystemExit,
+        r"plots: error: DIR .*bench.json: exists and is not a directory \(a file\)",
+    ),
+    (
+        "plots: a figure's path the results file",
+        lambda: plots(
+            str(f := _json_file(results_doc()).rename(_scratch() / "best_gamma.png")),
+            str(f.parent),
+        ),
+        SystemExit,
+        r"plots: error: DIR .*best_gamma.png: is the input RESULTS.json .*best_gamma.png",
+    ),
+    (
+        "headroom --json and --markdown one file",
+        lambda: headroom("--json", (f := str(_scratch() / "h")), "--markdown", f),
+        SystemExit,
+        r"headroom: error: --markdown .*h: is also the output --json .*h; give two paths",
+    ),
+    (
+        "distill student --out the --init",
+        lambda: distill(
+            "student",
+            "--teachers",
+            *(t := list(map(str, fake_runs()))),
+            "--init",
+            t[0],
+            "--out",
+            t[0],
+            "--cache",
+            str(_scratch()),
+        ),  # fmt: skip
+        SystemExit,
+        r"distill: error: --out .*a: is the input --init .*a; an output must not replace",
+    ),
+    (
+        "distill student --out an existing train.py run",
+        lambda: distill(
+            "student",
+            "--teachers",
+            (t := fake_runs())[0].as_posix(),
+            "--init",
+            t[0].as_posix(),
+            "--out",
+            t[1].as_posix(),
+            "--cache",
+            str(_scratch()),
+        ),  # fmt: skip
+        SystemExit,
+        r"distill: error: --out .*b: already holds a run \(config.json\); its files are not",
+    ),
+    (
+        "distill prepare --cache a symbolic link",
+        lambda: distill(
+            "prepare", "--teachers", fake_runs()[0].as_posix(), "--cache", str(linked_dir())
+        ),
+        SystemExit,
+        r"distill: error: --cache .*link: exists and is not a directory \(a symbolic link\)",
+    ),
+    (
+        "distill prepare --cache inside a teacher",
+        lambda: distill(
+            "prepare", "--teachers", (t := fake_runs()[0]).as_posix(), "--cache", str(t / "c")
+        ),
+        SystemExit,
+        r"distill: error: --cache .*a/c: lies inside the input --teachers .*a; write elsewhere",
+    ),
+    (
+        "train.py --resume with a config.json value of the wrong type",
+        lambda: train("--resume", "--out", str(broken_run("config_value")), "--quiet"),
+        SystemExit,
+        r"^train.py: error: --resume: .*config.json is corrupt: args.eval_episodes must be an "
+        r"integer in \[1, 100000\], got 'abc'",
+    ),
+    (
+        "train.py --resume with a garbage progress.csv",
+        lambda: train("--resume", "--out", str(broken_run("progress")), "--quiet"),
+        SystemExit,
+        r"^train.py: error: --resume: .*progress.csv is not a progress.csv \(not UTF-8 CSV",
+    ),
+    (
+        "train.py --resume --timesteps below the run's steps",
+        lambda: train("--resume", "--out", str(broken_run("none")), "--timesteps", "32"),
+        SystemExit,
+        r"^train.py: error: --resume: --timesteps 32 is below the 128 steps the run has done "
+        r"\(.*state.pkl\)",
+    ),
+    (
+        "train.py --resume from a checkpoint without its vecnormalize.pkl",
+        lambda: train("--resume", "--out", str(broken_run("no_vecnormalize")), "--quiet"),
+        SystemExit,
+        r"^train.py: error: --resume: .*vecnormalize.pkl is missing: the run normalizes",
+    ),
+    (
+        "train.py --resume with progress.csv a symbolic link",
+        lambda: train("--resume", "--out", str(broken_run("progress_link")), "--quiet"),
+        SystemExit,
+        r"^train.py: error: --out progress.csv .*progress.csv: is a symbolic link",
+    ),
+    (
+        "train.py --out another run's directory (a config.json, no checkpoint)",
+        lambda: train("--out", str(fake_runs()[0]), *TINY_TRAIN),
+        SystemExit,
+        r"^train.py: error: --out .*a: already holds a run \(config.json\); its files are not "
+        r"replaced: pass --resume to continue it, --overwrite",
+    ),
+    (
+        "train.py --conf-file one of the run's outputs",
+        lambda: train("--out", (r := tiny_yaml_run_dir())[0], "--conf-file", r[1], *TINY_TRAIN),
+        SystemExit,
+        r"^train.py: error: --out results.json .*results.json: is the input --conf-file",
+    ),
+    (
+        "train.py --hyperparams n_envs:true",
+        lambda: train("--out", str(_scratch() / "r"), "--hyperparams", "n_envs:true"),
+        SystemExit,
+        r"^train.py: error: .*n_envs must be an integer in \[1, inf\), got True",
+    ),
+    (
+        "train.py --hyperparams n_envs:2.7",
+        lambda: train("--out", str(_scratch() / "r"), "--hyperparams", "n_envs:2.7"),
+        SystemExit,
+        r"^train.py: error: .*n_envs must be an integer in \[1, inf\), got 2.7",
+    ),
+    (
+        "train.py --hyperparams n_envs:[2]",
+        lambda: train("--out", str(_scratch() / "r"), "--hyperparams", "n_envs:[2]"),
+        SystemExit,
+        r"^train.py: error: .*n_envs must be an integer in \[1, inf\), got \[2\]",
+    ),
+    (
+        "train.py --hyperparams n_timesteps:.inf",
+        lambda: train("--out", str(_scratch() / "r"), "--hyperparams", "n_timesteps:.inf"),
+        SystemExit,
+        r"^train.py: error: .*n_timesteps must be an integer in \[1, inf\), got inf",
+    ),
+    (
+        "train.py --hyperparams n_steps:1 batch_size:1 (PPO)",
+        lambda: train("--out", str(_scratch() / "r"), "--hyperparams", "n_steps:1", "batch_size:1"),
+        SystemExit,
+        r"^train.py: error: .*batch_size must be >= 2 for ppo \(its advantage is normalized",
+    ),
+    (
+        "train.py --hyperparams n_steps:1 with one env (PPO)",
+        lambda: train(
+            "--out", str(_scratch() / "r"), "--n-envs", "1", "--hyperparams", "n_steps:1"
+        ),
+        SystemExit,
+        r"^train.py: error: .*n_steps \* n_envs must be >= 2 for ppo.*got n_steps 1 \* n_envs 1",
+    ),
+    (
+        "train.py --conf-file n_envs: [2]",
+        lambda: train("--conf-file", yaml_file("  n_envs: [2]\n  n_timesteps: 9\n  policy: M\n")),
+        SystemExit,
+        r"^train.py: error: --conf-file: hyperparameter file .*hp.yml: n_envs must be an integer "
+        r"in \[1, inf\), got \[2\]",
+    ),
+    (
+        "train.py --conf-file n_timesteps: .inf",
+        lambda: train("--conf-file", yaml_file("  n_envs: 2\n  n_timesteps: .inf\n  policy: M\n")),
+        SystemExit,
+        r"^train.py: error: --conf-file: .*hp.yml: n_timesteps must be a finite number.*got inf",
+    ),
+    (
+        "train.py --conf-file n_envs: true",
+        lambda: train("--conf-file", yaml_file("  n_envs: true\n  n_timesteps: 9\n  policy: M\n")),
+        SystemExit,
+        r"^train.py: error: --conf-file: .*hp.yml: n_envs must be an integer.*got True",
+    ),
+    (
+        "scripts/tune.py --out a symbolic link",
+        lambda: script("tune", "--out", str(linked_dir())),
+        SystemExit,
+        r"^scripts/tune.py: error: --out .*link: exists and is not a directory \(a symbolic",
+    ),
+    (
+        "scripts/tune_rescore.py a trials.csv without its columns",
+        lambda: script("tune_rescore", "--out", trials_csv("trial,value\n1,2\n")),
+        SystemExit,
+        r"^scripts/tune_rescore.py: error: .*trials.csv: not a tune.py trials.csv \(a column",
+    ),
+    (
+        "scripts/tune_rescore.py a trials.csv not UTF-8",
+        lambda: script("tune_rescore", "--out", trials_csv("state,trial\n\xff,1\n")),
+        SystemExit,
+        r"^scripts/tune_rescore.py: error: .*trials.csv: not a tune.py trials.csv \('utf-8'",
+    ),
+    (
+        "scripts/wind_rule.py --out in a symbolically linked directory",
+        lambda: script("wind_rule", "--out", str(linked_dir() / "w.json")),
+        SystemExit,
+        r"^scripts/wind_rule.py: error: --out .*w.json: its directory .*link is a symbolic link",
+    ),
+    (
+        "scripts/make_transmission_fixture.py --out a directory",
+        lambda: script("make_transmission_fixture", "--out", str(_scratch())),
+        SystemExit,
+        r"error: argument --out: output .*: is a directory; give a regular file path",
     ),
 ]
 

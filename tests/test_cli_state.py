@@ -53,11 +53,13 @@ def _descendants(pid: int) -> set[int]:
 
 
 def _snapshot(root: Path) -> dict:
-    return {
-        str(p.relative_to(root)): (p.read_bytes(), p.stat().st_mtime_ns)
-        for p in sorted(root.rglob("*"))
-        if p.is_file()
-    }
+    """Every entry below ``root``: its bytes (a link: its target's path) and its mtime."""
+    out = {}
+    for p in sorted(root.rglob("*")):
+        st = os.lstat(p)
+        data = os.readlink(p) if p.is_symlink() else p.read_bytes() if p.is_file() else None
+        out[str(p.relative_to(root))] = (data, st.st_mtime_ns)
+    return out
 
 
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
@@ -86,7 +88,7 @@ def test_sigterm_stops_the_benchmark_workers_and_writes_nothing(tmp_path):
             proc.kill()
             proc.wait()
     err = proc.stderr.read()
-    assert rc == 130, err
+    assert rc == 143, err
     assert "interrupted" in err and "Traceback" not in err, err
     deadline = time.time() + 20
     while time.time() < deadline and any(_alive(k) for k in kids):
@@ -95,14 +97,37 @@ def test_sigterm_stops_the_benchmark_workers_and_writes_nothing(tmp_path):
     assert sorted(os.listdir(tmp_path)) == []  # no output, no temporary file
 
 
-def test_failed_resume_changes_no_file():
-    for how in ("state", "vecnormalize", "no_n_envs"):
-        run = broken_run(how)
-        before = _snapshot(run)
-        with pytest.raises(Refused) as err:
-            train("--resume", "--out", str(run), "--quiet")
-        assert err.value.code == 2
-        assert _snapshot(run) == before, how
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "how, extra, message",
+    [
+        ("state", (), r"state.pkl is corrupt"),
+        ("vecnormalize", (), r"vecnormalize.pkl is corrupt"),
+        ("no_n_envs", (), r"config.json is corrupt: it lacks args.n_envs"),
+        ("config_value", (), r"config.json is corrupt: args.eval_episodes must be an integer"),
+        ("progress", (), r"progress.csv is not a progress.csv \(not UTF-8"),
+        ("progress_columns", (), r"progress.csv is not a progress.csv \(no time/total_timesteps"),
+        ("no_vecnormalize", (), r"vecnormalize.pkl is missing: the run normalizes"),
+        ("none", ("--timesteps", "32"), r"--timesteps 32 is below the 128 steps the run has done"),
+        ("progress_link", (), r"progress.csv: is a symbolic link"),
+    ],
+)
+def test_failed_resume_changes_no_file(how, extra, message):
+    """A refused --resume: exit 2, one line naming the file, the run byte for byte (and mtime
+    for mtime) as it was, a linked file's target too."""
+    import re
+
+    run = broken_run(how)
+    before = _snapshot(run)
+    target = run.parent / f"{run.name}_elsewhere.csv"
+    target_before = target.read_bytes() if target.exists() else None
+    with pytest.raises(Refused) as err:
+        train("--resume", "--out", str(run), "--quiet", *extra)
+    assert err.value.code == 2
+    assert "\n" not in str(err.value) and re.search(message, str(err.value)), str(err.value)
+    assert _snapshot(run) == before, how
+    if target_before is not None:
+        assert target.read_bytes() == target_before
 
 
 def test_interrupted_overwrite_leaves_no_old_result_beside_the_new_config(tmp_path, monkeypatch):
@@ -140,7 +165,7 @@ def test_sigterm_during_training_keeps_the_checkpoint_and_resumes(tmp_path, monk
     argv = ["--timesteps", "512", "--checkpoint-freq", "128", "--out", str(out), *TINY_TRAIN]
     with pytest.raises(Refused) as err:
         train(*argv)
-    assert err.value.code == 130 and "--resume" in str(err.value)
+    assert err.value.code == 143 and "--resume" in str(err.value)
     latest = json.loads((out / "checkpoints" / "latest.json").read_text())
     assert latest["num_timesteps"] == 256
     assert not list(out.rglob(".tmp*")) and not list(out.rglob(".*.tmp"))
@@ -160,6 +185,11 @@ def test_sigterm_during_training_keeps_the_checkpoint_and_resumes(tmp_path, monk
         ["scripts/tune_rescore.py"],
         ["scripts/wind_rule.py"],
         ["scripts/bench_eval.py"],
+        ["scripts/make_transmission_fixture.py"],
+        ["-m", "agents.training.distill"],
+        ["-m", "agents.benchmark.plots"],
+        ["-m", "agents.benchmark.compare"],
+        ["-m", "agents.benchmark.union"],
     ],
 )
 def test_help_writes_nothing(tmp_path, cmd):
@@ -169,3 +199,13 @@ def test_help_writes_nothing(tmp_path, cmd):
     )
     assert r.returncode == 0 and "usage:" in r.stdout, r.stderr
     assert os.listdir(tmp_path) == []
+    git = ["git", "status", "--porcelain", "--untracked-files=no"]
+    assert subprocess.run(git, cwd=ROOT, capture_output=True, text=True).stdout == _TRACKED
+
+
+_TRACKED = subprocess.run(
+    ["git", "status", "--porcelain", "--untracked-files=no"],
+    cwd=ROOT,
+    capture_output=True,
+    text=True,
+).stdout

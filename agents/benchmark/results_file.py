@@ -19,10 +19,9 @@ from pathlib import Path
 
 from deploy_env import checks
 
-RECORD_NUMBERS = ("return",)
-"""Per-episode numbers every record has (finite)."""
 RECORD_OPTIONAL = ("completion_time", "I_B", "I_C", "transmission_impulse", "peak_roll_deg")
-"""Per-episode numbers a record may have (a number, or null where not defined)."""
+"""Per-episode numbers a record may have (a number, or null where not defined); the figures
+need them all, and the first three of every success (the metrics of a completed deployment)."""
 
 
 def _fail(where: str, what: str, value) -> ValueError:
@@ -62,15 +61,17 @@ def _number(where: str, value, optional: bool = False) -> None:
         raise _fail(where, "a finite number" + (" or null" if optional else ""), value)
 
 
-def _record(where: str, r) -> None:
-    _dict(where, r, ("return", "success"))
-    for key in RECORD_NUMBERS:
-        _number(f"{where}.{key}", r[key])
+def _record(where: str, r, metrics: bool) -> None:
+    """An episode's record: return and success; with ``metrics`` every metric of
+    :data:`RECORD_OPTIONAL` (the figures')."""
+    _dict(where, r, ("return", "success") + (RECORD_OPTIONAL if metrics else ()))
+    _number(f"{where}.return", r["return"])
     if not isinstance(r["success"], bool):
         raise _fail(f"{where}.success", "true or false", r["success"])
-    for key in RECORD_OPTIONAL:
-        if key in r:
-            _number(f"{where}.{key}", r[key], optional=True)
+    for k, key in enumerate(RECORD_OPTIONAL):
+        if key in r:  # a success's first three metrics are defined (the figures draw them)
+            optional = not (metrics and r["success"] and k < 3)
+            _number(f"{where}.{key}", r[key], optional=optional)
     if "gamma" in r:
         _number(f"{where}.gamma", r["gamma"], optional=True)
     if r.get("failure") is not None:
@@ -82,7 +83,7 @@ SECTIONS = ("scenario_set", "scenarios", "policies", "episodes")
 the scenario set, the scenarios and the episodes, ``plots`` all four."""
 
 
-def _episodes(where: str, episodes, n: int | None, of: str) -> None:
+def _episodes(where: str, episodes, n: int | None, of: str, metrics: bool) -> None:
     """Every run of every label a list of ``n`` records (``of``: what ``n`` counts)."""
     for label, runs in _dict(where, episodes).items():
         w = f"{where}[{label!r}]"
@@ -91,7 +92,7 @@ def _episodes(where: str, episodes, n: int | None, of: str) -> None:
             if n is not None and len(run) != n:
                 raise ValueError(f"{w}[{i}] has {len(run)} records for the {n} {of}")
             for j, r in enumerate(run):
-                _record(f"{w}[{i}][{j}]", r)
+                _record(f"{w}[{i}][{j}]", r, metrics)
 
 
 def _scenarios(where: str, scenarios) -> int:
@@ -117,6 +118,11 @@ def _policies(where: str, policies, episodes: dict) -> None:
             raise ValueError(f"{w}: policy {label!r} has no episodes[{label!r}]")
         if p["kind"] in ("fixed", "best-constant"):
             _number(f"{w}.gamma_deg", p.get("gamma_deg"))
+        if p["kind"] == "oracle":  # its gamma per scenario is drawn
+            for j, r in enumerate(episodes[label][0]):
+                _number(
+                    f"{where.rsplit('.', 1)[0]}.episodes[{label!r}][0][{j}].gamma", r.get("gamma")
+                )
         rate = _dict(f"{w}.success_rate", p["success_rate"], ("value", "ci"))
         _number(f"{w}.success_rate.value", rate["value"])
         ci = _list(f"{w}.success_rate.ci", rate["ci"], 2)
@@ -142,7 +148,7 @@ def check_results(res, where: str = "results", needs=SECTIONS) -> dict:
         if isinstance(runs, list) and runs and isinstance(runs[0], list):
             n, of = len(runs[0]), "records of the first run"
     if "episodes" in needs:
-        _episodes(f"{where}.episodes", res["episodes"], n, of)
+        _episodes(f"{where}.episodes", res["episodes"], n, of, "policies" in needs)
     if "policies" in needs:
         _policies(f"{where}.policies", res["policies"], res["episodes"])
     return res
