@@ -901,8 +901,15 @@ BAD_INPUT_CASES = [
 ]
 
 
+def _trains(call) -> bool:
+    """Whether a row's call needs the trained run (a training of seconds: marked slow)."""
+    return bool({"ppo_run", "broken_run"} & set(call.__code__.co_names))
+
+
 @pytest.mark.parametrize(
-    "what,call,exc,pattern", BAD_INPUT_CASES, ids=[c[0] for c in BAD_INPUT_CASES]
+    "what,call,exc,pattern",
+    [pytest.param(*c, marks=[pytest.mark.slow] if _trains(c[1]) else []) for c in BAD_INPUT_CASES],
+    ids=[c[0] for c in BAD_INPUT_CASES],
 )
 def test_bad_cli_input_is_one_line_and_exit_2(what, call, exc, pattern):
     with pytest.raises(exc) as err:

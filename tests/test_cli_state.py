@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 
 import pytest
-from test_cli_bad_input import TINY_TRAIN, Refused, broken_run, train
+from test_cli_bad_input import TINY_TRAIN, Refused, broken_run, ppo_run, train
 
 from agents.training import callbacks
 
@@ -62,6 +62,7 @@ def _snapshot(root: Path) -> dict:
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
 def test_sigterm_stops_the_benchmark_workers_and_writes_nothing(tmp_path):
     out = tmp_path / "out.json"
@@ -95,6 +96,47 @@ def test_sigterm_stops_the_benchmark_workers_and_writes_nothing(tmp_path):
         time.sleep(0.2)
     assert not [k for k in kids if _alive(k)], "orphaned processes"
     assert sorted(os.listdir(tmp_path)) == []  # no output, no temporary file
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
+@pytest.mark.parametrize("sig, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_signal_stops_the_distill_workers(tmp_path, sig, code):
+    """distill prepare with two worker processes, stopped mid-run: exit 143 / 130, one line, no
+    traceback, no worker left (parent 1), nothing in the cache."""
+    import shutil
+
+    teachers = [tmp_path / "t0", tmp_path / "t1"]
+    for t in teachers:
+        shutil.copytree(ppo_run(), t)
+    cache = tmp_path / "cache"
+    cmd = [sys.executable, "-m", "agents.training.distill", "prepare", "--workers", "2"]
+    cmd += ["--teachers", *map(str, teachers), "--cache", str(cache)]
+    cmd += ["--n-plain", "4000", "--n-corner", "4000"]
+    proc = subprocess.Popen(cmd, cwd=ROOT, env=_env(), stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.time() + 120
+        kids: set[int] = set()
+        while time.time() < deadline and proc.poll() is None and len(kids) < 3:
+            kids = _descendants(proc.pid)  # two workers and the resource tracker
+            time.sleep(0.2)
+        assert proc.poll() is None and len(kids) >= 2, (kids, proc.poll())
+        time.sleep(3.0)  # the workers are recording now
+        kids |= _descendants(proc.pid)
+        proc.send_signal(sig)
+        rc = proc.wait(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    err = proc.stderr.read()
+    assert rc == code, err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+    deadline = time.time() + 20
+    while time.time() < deadline and any(_alive(k) for k in kids):
+        time.sleep(0.2)
+    assert not [k for k in kids if _alive(k)], "orphaned workers"
+    assert not cache.exists() or not list(cache.iterdir())
 
 
 @pytest.mark.slow
