@@ -52,6 +52,35 @@ def _descendants(pid: int) -> set[int]:
     return out
 
 
+def _signal_when_busy(proc, sig, settle: float) -> tuple[int, str, set[int]]:
+    """Once ``proc`` has two workers and a resource tracker (``settle`` s later: they are at
+    work), send ``sig``; its exit status, its stderr and the descendants seen."""
+    try:
+        deadline = time.time() + 120
+        kids: set[int] = set()
+        while time.time() < deadline and proc.poll() is None and len(kids) < 3:
+            kids = _descendants(proc.pid)
+            time.sleep(0.2)
+        assert proc.poll() is None and len(kids) >= 2, (kids, proc.poll())
+        time.sleep(settle)
+        kids |= _descendants(proc.pid)
+        proc.send_signal(sig)
+        rc = proc.wait(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    return rc, proc.stderr.read(), kids
+
+
+def _survivors(pids: set[int]) -> list[int]:
+    """The processes of ``pids`` still alive 20 s on (at most)."""
+    deadline = time.time() + 20
+    while time.time() < deadline and any(_alive(k) for k in pids):
+        time.sleep(0.2)
+    return [k for k in pids if _alive(k)]
+
+
 def _snapshot(root: Path) -> dict:
     """Every entry below ``root``: its bytes (a link: its target's path) and its mtime."""
     out = {}
@@ -71,30 +100,10 @@ def test_sigterm_stops_the_benchmark_workers_and_writes_nothing(tmp_path):
     cmd += ["--executor", "process", "--workers", "2", "--shard-episodes", "121"]
     cmd += ["--json", str(out), "--markdown", str(tmp_path / "t.md"), "--no-progress"]
     proc = subprocess.Popen(cmd, cwd=tmp_path, env=_env(), stderr=subprocess.PIPE, text=True)
-    try:
-        deadline = time.time() + 120
-        kids: set[int] = set()
-        while time.time() < deadline and proc.poll() is None:
-            kids = _descendants(proc.pid)
-            if len(kids) >= 3:  # two workers and the resource tracker
-                break
-            time.sleep(0.2)
-        assert proc.poll() is None and len(kids) >= 2, (kids, proc.poll())
-        time.sleep(2.0)  # the workers are running units now
-        kids |= _descendants(proc.pid)
-        proc.send_signal(signal.SIGTERM)
-        rc = proc.wait(timeout=60)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    err = proc.stderr.read()
+    rc, err, kids = _signal_when_busy(proc, signal.SIGTERM, settle=2.0)
     assert rc == 143, err
     assert "interrupted" in err and "Traceback" not in err, err
-    deadline = time.time() + 20
-    while time.time() < deadline and any(_alive(k) for k in kids):
-        time.sleep(0.2)
-    assert not [k for k in kids if _alive(k)], "orphaned processes"
+    assert not _survivors(kids), "orphaned processes"
     assert sorted(os.listdir(tmp_path)) == []  # no output, no temporary file
 
 
@@ -114,28 +123,10 @@ def test_signal_stops_the_distill_workers(tmp_path, sig, code):
     cmd += ["--teachers", *map(str, teachers), "--cache", str(cache)]
     cmd += ["--n-plain", "4000", "--n-corner", "4000"]
     proc = subprocess.Popen(cmd, cwd=ROOT, env=_env(), stderr=subprocess.PIPE, text=True)
-    try:
-        deadline = time.time() + 120
-        kids: set[int] = set()
-        while time.time() < deadline and proc.poll() is None and len(kids) < 3:
-            kids = _descendants(proc.pid)  # two workers and the resource tracker
-            time.sleep(0.2)
-        assert proc.poll() is None and len(kids) >= 2, (kids, proc.poll())
-        time.sleep(3.0)  # the workers are recording now
-        kids |= _descendants(proc.pid)
-        proc.send_signal(sig)
-        rc = proc.wait(timeout=60)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    err = proc.stderr.read()
+    rc, err, kids = _signal_when_busy(proc, sig, settle=3.0)
     assert rc == code, err
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
-    deadline = time.time() + 20
-    while time.time() < deadline and any(_alive(k) for k in kids):
-        time.sleep(0.2)
-    assert not [k for k in kids if _alive(k)], "orphaned workers"
+    assert not _survivors(kids), "orphaned workers"
     assert not cache.exists() or not list(cache.iterdir())
 
 

@@ -162,14 +162,16 @@ def tune_case(root, kind):
     return lambda: script("tune", "--out", str(out))
 
 
+def _below_a_link(root: Path, name: str) -> Path:
+    """For a command that reads no file, its "input" case: a path in a linked directory."""
+    (root / "real").mkdir()
+    os.symlink(root / "real", root / "linkdir")
+    return root / "linkdir" / name
+
+
 def file_script_case(name, extra=()):
     def build(root, kind):
-        if kind == "input":  # no file read: a path below a linked directory instead
-            (root / "real").mkdir()
-            os.symlink(root / "real", root / "linkdir")
-            target = root / "linkdir" / "out.x"
-        else:
-            target = _place(root, kind, root)
+        target = _below_a_link(root, "out.x") if kind == "input" else _place(root, kind, root)
         return lambda: script(name, "--out", str(target), *extra)
 
     return build
@@ -178,12 +180,7 @@ def file_script_case(name, extra=()):
 def figures_case(root, kind):
     from deploy_env.paper import figures
 
-    if kind == "input":  # no file read: a directory below a linked one instead
-        (root / "real").mkdir()
-        os.symlink(root / "real", root / "linkdir")
-        out = root / "linkdir" / "figs"
-    else:
-        out = _place_dir(root, kind, root)
+    out = _below_a_link(root, "figs") if kind == "input" else _place_dir(root, kind, root)
     return lambda: run_cli(figures.main, ["--quick", "--out", str(out)])
 
 
