@@ -164,6 +164,7 @@ def check_args(args) -> None:
         raise fail(PROG, "--study-name must not be empty")
     args.out = args.out or Path("runs") / f"tune_{args.algo}"
     journal = args.storage if args.storage and "://" not in args.storage else None
+    journal = None if journal is not None and Path(journal).is_dir() else journal  # refused later
     try:
         check_outputs(
             [("--out", args.out / "best.yml"), ("--out", args.out / "trials.csv")],

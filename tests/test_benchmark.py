@@ -349,7 +349,10 @@ def test_bad_outputs_and_models(tmp_path, capsys, no_work):
     cases = [
         (["--json", str(afile / "out.json")], "not a directory"),
         (["--json", str(tmp_path)], "is a directory"),
-        (["--json", str(tmp_path / "a.json"), "--csv", str(tmp_path / "a.json")], "same path"),
+        (
+            ["--json", str(tmp_path / "a.json"), "--csv", str(tmp_path / "a.json")],
+            "is also the output --json",
+        ),
         (["--json", str(tmp_path / "a.json"), "--plots", str(afile)], "--plots"),
         (["--json", str(tmp_path / "a.json"), "--readme", str(afile)], "no <!-- benchmark:start"),
     ]
