@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 
 import pytest
-from test_cli_bad_input import TINY_TRAIN, Refused, broken_run, train
+from test_cli_bad_input import TINY_TRAIN, Refused, broken_run, ppo_run, train
 
 from agents.training import callbacks
 
@@ -52,14 +52,46 @@ def _descendants(pid: int) -> set[int]:
     return out
 
 
+def _signal_when_busy(proc, sig, settle: float) -> tuple[int, str, set[int]]:
+    """Once ``proc`` has two workers and a resource tracker (``settle`` s later: they are at
+    work), send ``sig``; its exit status, its stderr and the descendants seen."""
+    try:
+        deadline = time.time() + 120
+        kids: set[int] = set()
+        while time.time() < deadline and proc.poll() is None and len(kids) < 3:
+            kids = _descendants(proc.pid)
+            time.sleep(0.2)
+        assert proc.poll() is None and len(kids) >= 2, (kids, proc.poll())
+        time.sleep(settle)
+        kids |= _descendants(proc.pid)
+        proc.send_signal(sig)
+        rc = proc.wait(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    return rc, proc.stderr.read(), kids
+
+
+def _survivors(pids: set[int]) -> list[int]:
+    """The processes of ``pids`` still alive 20 s on (at most)."""
+    deadline = time.time() + 20
+    while time.time() < deadline and any(_alive(k) for k in pids):
+        time.sleep(0.2)
+    return [k for k in pids if _alive(k)]
+
+
 def _snapshot(root: Path) -> dict:
-    return {
-        str(p.relative_to(root)): (p.read_bytes(), p.stat().st_mtime_ns)
-        for p in sorted(root.rglob("*"))
-        if p.is_file()
-    }
+    """Every entry below ``root``: its bytes (a link: its target's path) and its mtime."""
+    out = {}
+    for p in sorted(root.rglob("*")):
+        st = os.lstat(p)
+        data = os.readlink(p) if p.is_symlink() else p.read_bytes() if p.is_file() else None
+        out[str(p.relative_to(root))] = (data, st.st_mtime_ns)
+    return out
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
 def test_sigterm_stops_the_benchmark_workers_and_writes_nothing(tmp_path):
     out = tmp_path / "out.json"
@@ -68,41 +100,67 @@ def test_sigterm_stops_the_benchmark_workers_and_writes_nothing(tmp_path):
     cmd += ["--executor", "process", "--workers", "2", "--shard-episodes", "121"]
     cmd += ["--json", str(out), "--markdown", str(tmp_path / "t.md"), "--no-progress"]
     proc = subprocess.Popen(cmd, cwd=tmp_path, env=_env(), stderr=subprocess.PIPE, text=True)
-    try:
-        deadline = time.time() + 120
-        kids: set[int] = set()
-        while time.time() < deadline and proc.poll() is None:
-            kids = _descendants(proc.pid)
-            if len(kids) >= 3:  # two workers and the resource tracker
-                break
-            time.sleep(0.2)
-        assert proc.poll() is None and len(kids) >= 2, (kids, proc.poll())
-        time.sleep(2.0)  # the workers are running units now
-        kids |= _descendants(proc.pid)
-        proc.send_signal(signal.SIGTERM)
-        rc = proc.wait(timeout=60)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    err = proc.stderr.read()
-    assert rc == 130, err
+    rc, err, kids = _signal_when_busy(proc, signal.SIGTERM, settle=2.0)
+    assert rc == 143, err
     assert "interrupted" in err and "Traceback" not in err, err
-    deadline = time.time() + 20
-    while time.time() < deadline and any(_alive(k) for k in kids):
-        time.sleep(0.2)
-    assert not [k for k in kids if _alive(k)], "orphaned processes"
+    assert not _survivors(kids), "orphaned processes"
     assert sorted(os.listdir(tmp_path)) == []  # no output, no temporary file
 
 
-def test_failed_resume_changes_no_file():
-    for how in ("state", "vecnormalize", "no_n_envs"):
-        run = broken_run(how)
-        before = _snapshot(run)
-        with pytest.raises(Refused) as err:
-            train("--resume", "--out", str(run), "--quiet")
-        assert err.value.code == 2
-        assert _snapshot(run) == before, how
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
+@pytest.mark.parametrize("sig, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_signal_stops_the_distill_workers(tmp_path, sig, code):
+    """distill prepare with two worker processes, stopped mid-run: exit 143 / 130, one line, no
+    traceback, no worker left (parent 1), nothing in the cache."""
+    import shutil
+
+    teachers = [tmp_path / "t0", tmp_path / "t1"]
+    for t in teachers:
+        shutil.copytree(ppo_run(), t)
+    cache = tmp_path / "cache"
+    cmd = [sys.executable, "-m", "agents.training.distill", "prepare", "--workers", "2"]
+    cmd += ["--teachers", *map(str, teachers), "--cache", str(cache)]
+    cmd += ["--n-plain", "4000", "--n-corner", "4000"]
+    proc = subprocess.Popen(cmd, cwd=ROOT, env=_env(), stderr=subprocess.PIPE, text=True)
+    rc, err, kids = _signal_when_busy(proc, sig, settle=3.0)
+    assert rc == code, err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+    assert not _survivors(kids), "orphaned workers"
+    assert not cache.exists() or not list(cache.iterdir())
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "how, extra, message",
+    [
+        ("state", (), r"state.pkl is corrupt"),
+        ("vecnormalize", (), r"vecnormalize.pkl is corrupt"),
+        ("no_n_envs", (), r"config.json is corrupt: it lacks args.n_envs"),
+        ("config_value", (), r"config.json is corrupt: args.eval_episodes must be an integer"),
+        ("progress", (), r"progress.csv is not a progress.csv \(not UTF-8"),
+        ("progress_columns", (), r"progress.csv is not a progress.csv \(no time/total_timesteps"),
+        ("no_vecnormalize", (), r"vecnormalize.pkl is missing: the run normalizes"),
+        ("none", ("--timesteps", "32"), r"--timesteps 32 is below the 128 steps the run has done"),
+        ("progress_link", (), r"progress.csv: is a symbolic link"),
+    ],
+)
+def test_failed_resume_changes_no_file(how, extra, message):
+    """A refused --resume: exit 2, one line naming the file, the run byte for byte (and mtime
+    for mtime) as it was, a linked file's target too."""
+    import re
+
+    run = broken_run(how)
+    before = _snapshot(run)
+    target = run.parent / f"{run.name}_elsewhere.csv"
+    target_before = target.read_bytes() if target.exists() else None
+    with pytest.raises(Refused) as err:
+        train("--resume", "--out", str(run), "--quiet", *extra)
+    assert err.value.code == 2
+    assert "\n" not in str(err.value) and re.search(message, str(err.value)), str(err.value)
+    assert _snapshot(run) == before, how
+    if target_before is not None:
+        assert target.read_bytes() == target_before
 
 
 def test_interrupted_overwrite_leaves_no_old_result_beside_the_new_config(tmp_path, monkeypatch):
@@ -140,7 +198,7 @@ def test_sigterm_during_training_keeps_the_checkpoint_and_resumes(tmp_path, monk
     argv = ["--timesteps", "512", "--checkpoint-freq", "128", "--out", str(out), *TINY_TRAIN]
     with pytest.raises(Refused) as err:
         train(*argv)
-    assert err.value.code == 130 and "--resume" in str(err.value)
+    assert err.value.code == 143 and "--resume" in str(err.value)
     latest = json.loads((out / "checkpoints" / "latest.json").read_text())
     assert latest["num_timesteps"] == 256
     assert not list(out.rglob(".tmp*")) and not list(out.rglob(".*.tmp"))
@@ -160,6 +218,11 @@ def test_sigterm_during_training_keeps_the_checkpoint_and_resumes(tmp_path, monk
         ["scripts/tune_rescore.py"],
         ["scripts/wind_rule.py"],
         ["scripts/bench_eval.py"],
+        ["scripts/make_transmission_fixture.py"],
+        ["-m", "agents.training.distill"],
+        ["-m", "agents.benchmark.plots"],
+        ["-m", "agents.benchmark.compare"],
+        ["-m", "agents.benchmark.union"],
     ],
 )
 def test_help_writes_nothing(tmp_path, cmd):
@@ -169,3 +232,13 @@ def test_help_writes_nothing(tmp_path, cmd):
     )
     assert r.returncode == 0 and "usage:" in r.stdout, r.stderr
     assert os.listdir(tmp_path) == []
+    git = ["git", "status", "--porcelain", "--untracked-files=no"]
+    assert subprocess.run(git, cwd=ROOT, capture_output=True, text=True).stdout == _TRACKED
+
+
+_TRACKED = subprocess.run(
+    ["git", "status", "--porcelain", "--untracked-files=no"],
+    cwd=ROOT,
+    capture_output=True,
+    text=True,
+).stdout
