@@ -1,4 +1,6 @@
 # Two commands do everything on a fresh machine: `make train` and `make test`.
+# `make check-wheel`: the wheel, installed without extras in a fresh virtual environment, runs
+# the environment and FixedGamma without torch.
 PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -9,10 +11,10 @@ $(STAMP): pyproject.toml
 	$(BIN)/pip install --upgrade pip
 	# CPU build of PyTorch first: a plain `torch` requirement would pull a multi-GB CUDA build.
 	$(BIN)/pip install "torch==2.13.0"
-	$(BIN)/pip install -e ".[dev,stats,ray,tune]"
+	$(BIN)/pip install -e ".[agents,dev,stats,ray,tune]"
 	touch $(STAMP)
 
-.PHONY: setup train test bench figures
+.PHONY: setup train test check-wheel bench figures
 setup: $(STAMP)
 
 train: $(STAMP)
@@ -20,6 +22,9 @@ train: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/ruff check . && $(BIN)/ruff format --check . && $(BIN)/python -m pytest -q -n 2
+
+check-wheel: $(STAMP)
+	.ci/check_wheel $(BIN)/python
 
 bench: $(STAMP)
 	$(BIN)/python scripts/bench_physics.py && $(BIN)/python scripts/bench_env.py
