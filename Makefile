@@ -1,6 +1,7 @@
 # Two commands do everything on a fresh machine: `make train` and `make test`.
-# `make check-wheel`: the wheel, installed without extras in a fresh virtual environment, runs
-# the environment and FixedGamma without torch.
+# `make test-fast`: the suite without the tests marked slow (training, subprocesses, the
+# reference solver, sweeps), for an edit-test loop.  `make check-wheel`: the wheel, installed
+# without extras in a fresh virtual environment, runs the environment and FixedGamma (no torch).
 PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -14,7 +15,7 @@ $(STAMP): pyproject.toml
 	$(BIN)/pip install -e ".[agents,dev,stats,ray,tune]"
 	touch $(STAMP)
 
-.PHONY: setup train test check-wheel bench figures
+.PHONY: setup train test test-fast check-wheel bench figures
 setup: $(STAMP)
 
 train: $(STAMP)
@@ -22,6 +23,9 @@ train: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/ruff check . && $(BIN)/ruff format --check . && $(BIN)/python -m pytest -q -n 2
+
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -q -n 2 -m "not slow"
 
 check-wheel: $(STAMP)
 	.ci/check_wheel $(BIN)/python

@@ -142,6 +142,7 @@ def _run(tmp_path, *extra, name="out"):
     return json.loads(out.read_text())
 
 
+@pytest.mark.slow
 def test_cli_end_to_end(tmp_path, capsys):
     readme = tmp_path / "README.md"
     readme.write_text(f"# x\n\n{benchmark.README_START}\nold\n{benchmark.README_END}\ntail\n")
@@ -235,6 +236,7 @@ def test_cli_end_to_end(tmp_path, capsys):
 EXECUTOR_ARGS = ["--shard-episodes", "2", "--bootstrap-reps", "200", "--stats-backend", "scipy"]
 
 
+@pytest.mark.slow
 def test_process_pool_gives_the_serial_results(tmp_path):
     serial = _run(tmp_path, "--executor", "serial", *EXECUTOR_ARGS, name="serial")
     pool = _run(tmp_path, "--executor", "process", "--workers", "2", *EXECUTOR_ARGS, name="pool")
@@ -242,6 +244,7 @@ def test_process_pool_gives_the_serial_results(tmp_path):
     assert serial["results"] == pool["results"]
 
 
+@pytest.mark.slow
 def test_ray_gives_the_serial_results(tmp_path):
     pytest.importorskip("ray", reason="ray not installed (pip install 'deploy-env[ray]')")
     serial = _run(tmp_path, "--executor", "serial", *EXECUTOR_ARGS, name="serial")
@@ -262,6 +265,7 @@ class _StubLearned:
         return self.inner.predict(observation, state, episode_start, deterministic)
 
 
+@pytest.mark.slow
 def test_learned_policy_over_seeds(tmp_path, monkeypatch):
     from agents.policies import learned
 
@@ -395,6 +399,7 @@ def test_units_and_shards_do_not_change_results():
     assert ra == rb
 
 
+@pytest.mark.slow
 def test_evaluate_gives_the_same_records_on_the_parallel_kernel():
     scen = scenarios.load_scenarios("strong-v2")[:70]
     serial = evaluate(FixedGamma(45), scen, slots=64)
@@ -421,6 +426,7 @@ def test_path_type_accepted():
     )
 
 
+@pytest.mark.slow
 def test_a_new_policy_kind_is_one_class(tmp_path, monkeypatch):
     from agents.benchmark.specs import KINDS, PolicyKind, PolicySpec
 

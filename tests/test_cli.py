@@ -16,6 +16,9 @@ from pathlib import Path
 
 import pytest
 
+# every test runs a command in a subprocess: make test-fast leaves them out
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPTS = ROOT / "scripts"
 FIGURES = ("-m", "deploy_env.figures")

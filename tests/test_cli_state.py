@@ -60,6 +60,7 @@ def _snapshot(root: Path) -> dict:
     }
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
 def test_sigterm_stops_the_benchmark_workers_and_writes_nothing(tmp_path):
     out = tmp_path / "out.json"
@@ -124,6 +125,7 @@ def test_interrupted_overwrite_leaves_no_old_result_beside_the_new_config(tmp_pa
     assert not (out / "model.zip").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(
     threading.current_thread() is not threading.main_thread(), reason="signals: main thread"
 )
@@ -149,6 +151,7 @@ def test_sigterm_during_training_keeps_the_checkpoint_and_resumes(tmp_path, monk
     assert json.loads((out / "checkpoints" / "latest.json").read_text())["num_timesteps"] == 512
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "cmd",
     [

@@ -46,6 +46,7 @@ def test_pool_lies_in_the_training_range_and_its_corner(scenarios):
     assert distill.pool_scenarios(6, 6) == scenarios  # reproducible
 
 
+@pytest.mark.slow
 def test_recorded_trajectories_replay_the_policy(teachers, scenarios):
     policy = load_policy(teachers[0])
     traj = distill.record(policy, scenarios)
@@ -63,6 +64,7 @@ def test_recorded_trajectories_replay_the_policy(teachers, scenarios):
     assert np.all(np.delete(traj.obs[:, OBS_TIME], traj.offsets[:-1]) > 0.0)
 
 
+@pytest.mark.slow
 def test_cache_returns_the_same_records(teachers, scenarios, tmp_path):
     a = distill.teacher_trajectories(teachers[0], scenarios, tmp_path)
     assert len(list(tmp_path.glob("*.npz"))) == 1
@@ -98,6 +100,7 @@ def test_assigned_data_takes_each_deployments_teacher_rows():
     assert obs.shape == (7, 2)
 
 
+@pytest.mark.slow
 def test_cloning_fits_the_labels_and_is_reproducible(teachers, scenarios):
     traj = distill.record(load_policy(teachers[0]), scenarios[:4])
     flipped = 1 - traj.act.astype(np.int64)  # the other teacher's opposite actions
@@ -115,6 +118,7 @@ def test_cloning_fits_the_labels_and_is_reproducible(teachers, scenarios):
     np.testing.assert_array_equal(a, a2)
 
 
+@pytest.mark.slow
 def test_student_run_directory_and_dagger_labels(teachers, scenarios, tmp_path):
     out = tmp_path / "student"
     rec = distill.distill(teachers, teachers[1], out, scenarios, epochs=2, batch=512,
@@ -135,6 +139,7 @@ def test_student_run_directory_and_dagger_labels(teachers, scenarios, tmp_path):
     np.testing.assert_array_equal(a, own.act)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "kwargs, message",
     [
@@ -154,6 +159,7 @@ def test_bad_settings_name_the_parameter(teachers, scenarios, tmp_path, kwargs, 
     assert not (tmp_path / "s").exists()
 
 
+@pytest.mark.slow
 def test_bad_pool_and_init_are_refused(teachers, scenarios, tmp_path):
     with pytest.raises(ValueError, match="n_plain must be"):
         distill.pool_scenarios(-1, 3)

@@ -823,6 +823,7 @@ print(vector_digest(CONFIGS[{config!r}]))
 """
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("config", ["default", "all", "avionics"])
 def test_same_seed_same_episode_in_another_process(config):
     here = [

@@ -120,6 +120,7 @@ STIFFNESSES = [math.inf, 500.0, 2000.0]
 K_IDS = ["rigid", "k500", "k2000"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("stiffness", STIFFNESSES, ids=K_IDS)
 def test_fig4_the_slip_clutch_alone_gives_the_interior_maximum(stiffness):
     """With the leeward cross-flow wake off (velocity ratio 1), the clutch's braking of the
@@ -137,6 +138,7 @@ _WAKE_REASON = (
 )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "stiffness",
     [
@@ -268,6 +270,7 @@ def test_finding5_front_wind_stops_ud_within_a_factor_two_and_ld_twice_as_robust
     assert _completes_first_attempt("LD", 2 * 2 * UD_FRONT)
 
 
+@pytest.mark.slow
 def test_finding5_launch_scan_script_agrees_with_the_experiment(tmp_path):
     """scripts/finding5_launch_scan.py at finding 5's own launch gives the thresholds the
     tests above bracket (LD 14, UD 11 m/s; neither the other way), and its summary counts the

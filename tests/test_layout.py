@@ -57,6 +57,7 @@ def _imports(path: Path, module: str, top_level_only: bool):
     return names
 
 
+@pytest.mark.slow
 def test_physics_imports_no_gymnasium_torch_or_sb3():
     mods = _modules()
     for name, path in mods.items():

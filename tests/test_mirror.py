@@ -114,6 +114,7 @@ def mirror_run(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_trained_model_acts_alike_in_mirrored_winds(mirror_run):
     """After training, saved and reloaded: the same action probabilities and values on mirror
     images, and the same actions along a deployment and its mirror (locks exchanged)."""

@@ -19,6 +19,8 @@ from oracle_kane import oracle_clutch_forces, oracle_energy, oracle_mass_forces,
 from deploy_env.physics.params import AircraftParams
 from deploy_env.wind.field import wind_vector
 
+pytestmark = pytest.mark.slow  # the reference solver (sympy/Kane): make test-fast leaves it out
+
 N_STATES = 100
 TOL_MF = 1e-9  # relative to the largest |entry| of M, resp. of f
 TOL_INVARIANT = 1e-10

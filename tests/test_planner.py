@@ -73,6 +73,7 @@ def _replay(scenario, actions):
     return total, info
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("k", range(len(SCENARIOS)))
 def test_plan_replays_and_beats_its_fixed_gammas(k):
     s = SCENARIOS[k]
@@ -129,6 +130,7 @@ def test_planner_refuses_bad_arguments():
         ClairvoyantPlanner(base_policies=[recurrent])
 
 
+@pytest.mark.slow
 def test_headroom_command_end_to_end(tmp_path, capsys):
     """The headroom command on a few scenarios: its rows, and the planner at least the oracle
     and the oracle at least the best constant on every scenario they share."""
@@ -159,6 +161,7 @@ def test_headroom_command_end_to_end(tmp_path, capsys):
     assert "best constant" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_headroom_plan_bases(tmp_path, monkeypatch, capsys):
     """``--plan-bases``: every training seed of a learned token becomes a base policy of the
     planner (on the oracle's failures here); anything but a learned model is refused."""

@@ -128,6 +128,7 @@ def _synthetic(n, rng):
     return {"X": X, "R": R, "full": full, "corner": corner, "scenarios": list(range(n))}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["bc+pg", "bc+ppo"])
 def test_tiny_training_run_finds_the_corner(method):
     rng = np.random.default_rng(0)

@@ -35,6 +35,7 @@ def test_ranges_are_disjoint():
     assert range_of(2_100_000_000) is None and range_of(1_100_000_000) is None
 
 
+@pytest.mark.slow
 def test_every_shipped_set_and_train_py_set_lies_in_its_own_range():
     seen: dict[int, str] = {}
     sets = {name: scenarios.load_scenarios(name) for name in scenarios.SCENARIO_SETS}

@@ -60,6 +60,7 @@ def trained(tmp_path_factory):
     return out, res
 
 
+@pytest.mark.slow
 def test_save_reload_predicts_identically(trained):
     out, res = trained
     model = res["model"]
@@ -96,6 +97,7 @@ def test_save_reload_predicts_identically(trained):
     assert int(a0) == int(a_loaded[0])
 
 
+@pytest.mark.slow
 def test_loaded_policy_runs_in_evaluate(trained):
     from agents.evaluation import evaluate
 
@@ -104,6 +106,7 @@ def test_loaded_policy_runs_in_evaluate(trained):
     assert len(recs) == 3 and all("return" in r for r in recs)
 
 
+@pytest.mark.slow
 def test_recurrent_policy_state_and_reload(tmp_path):
     out = tmp_path / "lstm"
     argv = ["--algo", "ppo_lstm", "--timesteps", "512", "--out", str(out), *FAST]
@@ -125,6 +128,7 @@ def test_recurrent_policy_state_and_reload(tmp_path):
     np.testing.assert_allclose(s1[0], s3[0], rtol=0, atol=0)
 
 
+@pytest.mark.slow
 def test_resume_continues_step_count_and_log(tmp_path):
     out = tmp_path / "resume"
     first = train_main(["--timesteps", "2048", "--out", str(out), "--eval-freq", "1024", *FAST])
@@ -145,6 +149,7 @@ def test_resume_continues_step_count_and_log(tmp_path):
     assert cfg["args"]["timesteps"] == 4096 and len(cfg["resumed"]) == 1
 
 
+@pytest.mark.slow
 def test_resume_after_interruption(tmp_path, monkeypatch):
     out = tmp_path / "crash"
     argv = ["--timesteps", "3072", "--out", str(out), "--checkpoint-freq", "1024", *FAST]
@@ -192,6 +197,7 @@ def test_bad_flags_are_refused(flags, words, capsys):
         assert w in err, (w, err)
 
 
+@pytest.mark.slow
 def test_existing_run_is_not_overwritten(trained, capsys):
     out, _ = trained
     with pytest.raises(SystemExit):
@@ -199,6 +205,7 @@ def test_existing_run_is_not_overwritten(trained, capsys):
     assert "--resume" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_resume_refuses_changed_settings(trained, capsys):
     out, _ = trained
     with pytest.raises(SystemExit):
@@ -206,6 +213,7 @@ def test_resume_refuses_changed_settings(trained, capsys):
     assert "--n-envs" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_variant_trains_validates_and_evaluates_on_its_winds(tmp_path, capsys, monkeypatch):
     """--variant gusty: the training envs get the variant's winds, validation and the held-out
     comparison its scenarios (validation-gusty-v2's seeds, the evaluation seeds), config.json
@@ -240,6 +248,7 @@ def test_variant_trains_validates_and_evaluates_on_its_winds(tmp_path, capsys, m
     assert "--variant 'strong' differs from the run's 'gusty'" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_yaml_observation_is_the_evaluated_one_and_the_reward_trains_only(tmp_path, capsys):
     """env_kwargs: the observation set (the model's input) also applies to the validation and
     the final comparison; a reward weight shapes the training only (the task scored stays the
@@ -275,6 +284,7 @@ def test_yaml_observation_is_the_evaluated_one_and_the_reward_trains_only(tmp_pa
     assert row["return"] == pytest.approx(np.mean([r["return"] for r in ref]), abs=1e-12)
 
 
+@pytest.mark.slow
 def test_corrupt_and_missing_model_files(trained, tmp_path):
     out, _ = trained
     with pytest.raises(FileNotFoundError, match="model file .*nothere.*not found"):
@@ -330,6 +340,7 @@ def test_hyperparameter_files_build_models(algo):
     assert model.observation_space.shape == (13,)
 
 
+@pytest.mark.slow
 def test_final_comparison_table(tmp_path, capsys):
     out = tmp_path / "table"
     argv = ["--timesteps", "512", "--out", str(out), *FAST]

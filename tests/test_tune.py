@@ -72,6 +72,7 @@ def test_the_defaults_map_into_the_search_space_and_back():
         yaml_params("ppo", {**hp, "n_steps": 48})
 
 
+@pytest.mark.slow
 def test_two_invocations_share_a_journal_study_and_stop_at_total_trials(tmp_path, capsys):
     pytest.importorskip("optuna")
     tune = load_tune()

@@ -234,6 +234,7 @@ def test_identical_to_single_envs_with_the_avionics_observation(mode):
     assert np.all(ended >= 1), ended
 
 
+@pytest.mark.slow
 def test_avionics_identical_on_the_parallel_path():
     ended = run_against_reference(
         8, AutoresetMode.NEXT_STEP, steps=120, seed=50, native_extra={"parallel": True}, **AVIONICS
@@ -241,6 +242,7 @@ def test_avionics_identical_on_the_parallel_path():
     assert ended.sum() >= 4, ended
 
 
+@pytest.mark.slow
 def test_identical_to_single_envs_on_the_parallel_path():
     """parallel=True steps the batch with the prange kernel: the same data."""
     envs = make_native(64, parallel=True)
