@@ -119,6 +119,7 @@ def test_core_dependencies_are_the_environments_and_agents_has_the_rest():
     extras = project["optional-dependencies"]
     assert _names(extras["agents"]) == AGENTS_EXTRA
     assert not any("zoo" in n for n in _names(project["dependencies"]))
+    assert "rl_zoo3" in _names(extras["zoo"])  # optional: docs/zoo.md
     makefile = (ROOT / "Makefile").read_text()
     assert 'pip install -e ".[agents,' in makefile  # make train / make test install everything
 
