@@ -70,19 +70,15 @@ def test_mirror_normalization_is_installed_into_the_zoo(monkeypatch):
         zoo.install_mirror_normalization()
 
 
-@pytest.mark.slow
-def test_zoo_trains_and_enjoys_the_default_ppo(tmp_path):
-    pytest.importorskip("rl_zoo3", reason="rl_zoo3 not installed (pip install '.[agents,zoo]')")
-    pytest.importorskip("requests", reason="rl_zoo3.enjoy imports requests")
-    from stable_baselines3 import PPO
-
+def _zoo(tmp_path, script: str, *args: str) -> str:
+    """``python -m rl_zoo3.<script>`` on the default task in ``tmp_path``; its stdout."""
     env = {
         **os.environ,
         "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]),
     }
-    common = ["--algo", "ppo", "--env", ENV_ID, "--gym-packages", "deploy_env", "-f", "logs"]
+    argv = ["--algo", "ppo", "--env", ENV_ID, "--gym-packages", "deploy_env", "-f", "logs"]
     run = subprocess.run(
-        [sys.executable, "-m", "rl_zoo3.train", *common, "-conf", str(ZOO_CONF), "-n", "300"],
+        [sys.executable, "-m", f"rl_zoo3.{script}", *argv, *args],
         cwd=tmp_path,
         env=env,
         capture_output=True,
@@ -90,7 +86,16 @@ def test_zoo_trains_and_enjoys_the_default_ppo(tmp_path):
         timeout=900,
     )
     assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-3000:]
-    assert "Normalization activated" in run.stdout
+    return run.stdout
+
+
+@pytest.mark.slow
+def test_zoo_trains_and_enjoys_the_default_ppo(tmp_path):
+    pytest.importorskip("rl_zoo3", reason="rl_zoo3 not installed (pip install '.[agents,zoo]')")
+    pytest.importorskip("requests", reason="rl_zoo3.enjoy imports requests")
+    from stable_baselines3 import PPO
+
+    assert "Normalization activated" in _zoo(tmp_path, "train", "-conf", str(ZOO_CONF), "-n", "300")
     (exp,) = (tmp_path / "logs" / "ppo").iterdir()
     name = ENV_ID.replace("/", "-")
     with open(exp / name / "vecnormalize.pkl", "rb") as f:
@@ -99,14 +104,5 @@ def test_zoo_trains_and_enjoys_the_default_ppo(tmp_path):
     assert isinstance(model.policy.features_extractor, MirrorInvariant)
     assert model.num_timesteps >= 300
 
-    enjoy = subprocess.run(
-        [sys.executable, "-m", "rl_zoo3.enjoy", *common, "--no-render", "-n", "300"],
-        cwd=tmp_path,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=900,
-    )
-    assert enjoy.returncode == 0, enjoy.stdout[-2000:] + enjoy.stderr[-3000:]
-    assert "Loading running average" in enjoy.stdout
-    assert "Mean reward" in enjoy.stdout
+    out = _zoo(tmp_path, "enjoy", "--no-render", "-n", "300")
+    assert "Loading running average" in out and "Mean reward" in out
