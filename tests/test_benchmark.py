@@ -49,6 +49,7 @@ def test_scenario_sets_sizes_and_contents():
     assert scenarios.validation_set_for("mine.csv") == "validation-random-v2"
 
 
+@pytest.mark.slow
 def test_scenario_sets_deterministic_and_shipped_copies_match():
     for name in scenarios.SCENARIO_SETS:
         a, b = scenarios.generate(name), scenarios.generate(name)

@@ -194,6 +194,7 @@ def _lock_impulses(stiffness: float, speeds, **changes) -> np.ndarray:
     return np.array(out)
 
 
+@pytest.mark.slow
 def test_stiff_wing_lock_impulse_tends_to_the_rigid_one():
     speeds = np.arange(0.0, 40.1, 5.0)
     rigid = _lock_impulses(math.inf, speeds)
