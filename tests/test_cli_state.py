@@ -182,6 +182,7 @@ def test_interrupted_overwrite_leaves_no_old_result_beside_the_new_config(tmp_pa
     assert not (out / "model.zip").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(
     threading.current_thread() is not threading.main_thread(), reason="signals: main thread"
 )
@@ -207,6 +208,7 @@ def test_sigterm_during_training_keeps_the_checkpoint_and_resumes(tmp_path, monk
     assert json.loads((out / "checkpoints" / "latest.json").read_text())["num_timesteps"] == 512
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "cmd",
     [
