@@ -472,3 +472,30 @@ def test_episode_records_keep_every_final_info_key_of_the_env():
     assert set(FINAL_KEYS) == set(info) - {"scenario"} - set(env.reset(seed=0)[1])
     rec = evaluate(FixedGamma(60), scenarios.load_scenarios("random-v2")[:1])[0]
     assert list(rec) == [k for k in EPISODE_KEYS if k != "gamma"]
+
+
+def test_best_constant_is_cached_for_the_same_validation_env_and_code(tmp_path, monkeypatch):
+    """A second run on the same validation scenarios, environment arguments and code reads the
+    best constant from the cache (no validation deployment run), --no-cache recomputes it, and
+    other validation scenarios or another code version miss."""
+    from agents.benchmark import constant_cache
+
+    first = _run(tmp_path, name="first")
+    second = _run(tmp_path, name="second")
+    fresh = _run(tmp_path, "--no-cache", name="fresh")
+    assert first["meta"]["best_constant_cache"]["status"] == "stored"
+    assert second["meta"]["best_constant_cache"]["status"] == "hit"
+    assert fresh["meta"]["best_constant_cache"] == {"status": "off"}
+    for doc in (second, fresh):
+        assert doc["results"]["reference"] == first["results"]["reference"]
+        assert doc["results"]["policies"] == first["results"]["policies"]
+    validation = 4 * 121  # --validation-episodes 4, the 1-deg grid
+    assert first["meta"]["episodes_run"] - second["meta"]["episodes_run"] == validation
+    other = _run(tmp_path, "--validation-episodes", "5", name="other")
+    assert other["meta"]["best_constant_cache"]["status"] == "stored"
+    monkeypatch.setattr(constant_cache, "source_digest", lambda: "another code version")
+    assert _run(tmp_path, name="code")["meta"]["best_constant_cache"]["status"] == "stored"
+    # a corrupt cache file is ignored and replaced
+    for path in constant_cache.cache_dir().iterdir():
+        path.write_text("{not json")
+    assert _run(tmp_path, name="corrupt")["meta"]["best_constant_cache"]["status"] == "stored"

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from agents import stats
+from agents.benchmark import constant_cache
 from agents.benchmark.analysis import analyze, best_listed_fixed
 from agents.benchmark.executors import collect, default_workers, execute, make_units
 from agents.benchmark.report import (
@@ -103,6 +104,13 @@ def build_parser() -> argparse.ArgumentParser:
     add_bootstrap_arguments(ap)
     ap.add_argument("--confidence", type=float, default=0.95)
     ap.add_argument("--no-progress", action="store_true")
+    ap.add_argument(
+        "--no-cache",
+        action="store_true",
+        help="choose the best constant anew, without reading or writing the on-disk cache "
+        "(default: reuse the choice for the same validation scenarios, environment arguments "
+        "and code)",
+    )
     return ap
 
 
@@ -293,9 +301,24 @@ def _set_block(sset: ScenarioSet, scenarios: list) -> dict:
     }
 
 
-def choose_constant(pl: Plan, units_args: dict, run_args: dict) -> tuple[dict, list]:
+def choose_constant(pl: Plan, units_args: dict, run_args: dict) -> tuple[dict, list, dict]:
     """The validation phase: every gamma of the 1-deg grid on the validation scenarios, then
-    the best mean return (:func:`agents.policies.oracle.constant_choice`)."""
+    the best mean return (:func:`agents.policies.oracle.constant_choice`); the choice is read
+    from and kept in the on-disk cache (constant_cache.py) unless ``--no-cache``.  Returns
+    (choice, the validation runs, the cache's record)."""
+    chosen_on = _set_block(pl.validation, pl.val_scenarios)
+    key = None
+    if not getattr(pl.args, "no_cache", False):
+        key = constant_cache.cache_key(chosen_on["sha256"], pl.env_kwargs, CONSTANT_STEP_DEG)
+        cached = constant_cache.load(key)
+        if cached is not None:
+            path = constant_cache.cache_dir() / f"{key}.json"
+            print(
+                f"best constant: {cached['gamma_deg']:g} deg, from the cache ({path}; same "
+                "validation scenarios, environment arguments and code; --no-cache recomputes)",
+                file=sys.stderr,
+            )
+            return cached | {"chosen_on": chosen_on}, [], {"status": "hit", "path": str(path)}
     grid = gamma_grid(CONSTANT_STEP_DEG)
     sweep = PolicySpec("validation-sweep", "sweep", {"step": CONSTANT_STEP_DEG})
     units = make_units([sweep], pl.val_scenarios, pl.env_kwargs, **units_args)
@@ -304,8 +327,11 @@ def choose_constant(pl: Plan, units_args: dict, run_args: dict) -> tuple[dict, l
     n, g = len(pl.val_scenarios), len(grid)
     table = [[flat[k * g + j] for k in range(n)] for j in range(g)]
     choice = constant_choice(grid, table)
-    choice["chosen_on"] = _set_block(pl.validation, pl.val_scenarios)
-    return choice, raw
+    record = {"status": "off"}
+    if key is not None:
+        path = constant_cache.store(key, choice)
+        record = {"status": "stored" if path else "not writable", "path": str(path)}
+    return choice | {"chosen_on": chosen_on}, raw, record
 
 
 def run(pl: Plan) -> dict:
@@ -318,7 +344,7 @@ def run(pl: Plan) -> dict:
         "ray_address": pl.ray_address,
         "progress": not args.no_progress,
     }
-    choice, val_raw = choose_constant(pl, units_args, run_args)
+    choice, val_raw, cache_record = choose_constant(pl, units_args, run_args)
     policies = [best_constant_spec(choice["gamma_deg"], choice["chosen_on"]), *pl.policies]
     units = make_units(policies, pl.scenarios, pl.env_kwargs, **units_args)
     raw = execute(units, pl.executor, **run_args)
@@ -381,6 +407,7 @@ def run(pl: Plan) -> dict:
         "elapsed_s": elapsed,
         "episodes_per_s": n_episodes / elapsed if elapsed > 0 else None,
         "unit_seconds": sum(r["seconds"] for r in raw),
+        "best_constant_cache": cache_record,
         "host": platform.node(),
         "cpus": default_workers(),
         "versions": _versions(),

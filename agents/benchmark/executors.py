@@ -87,9 +87,9 @@ def make_units(
 
 
 def _progress(total: int, enabled: bool, desc: str):
-    from tqdm.auto import tqdm
+    from agents.progress import progress_bar
 
-    return tqdm(total=total, unit="ep", desc=desc, disable=not enabled, smoothing=0.1)
+    return progress_bar(total, desc=desc, unit="ep", enabled=enabled, smoothing=0.1)
 
 
 def default_workers() -> int:

@@ -99,16 +99,15 @@ def make_callback(run):
         def _on_training_start(self) -> None:
             self.pbar = None
             if run.progress_bar:
-                from tqdm import tqdm
+                from agents.progress import progress_bar
 
                 total = int(self.locals.get("total_timesteps", run.args.timesteps))
-                self.pbar = tqdm(
-                    total=total,
+                self.pbar = progress_bar(
+                    total,
                     initial=int(self.model.num_timesteps),
                     unit="step",
                     unit_scale=True,
                     mininterval=1.0 if sys.stderr.isatty() else 30.0,
-                    dynamic_ncols=True,
                 )
                 self.shown = int(self.model.num_timesteps)
 
