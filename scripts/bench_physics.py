@@ -47,6 +47,123 @@ def _threads_word(argv):
 if __name__ == "__main__" and _threads_word(sys.argv[1:]).isdigit():
     os.environ["NUMBA_NUM_THREADS"] = str(max(1, int(_threads_word(sys.argv[1:]))))
 
+PUBLIC_CASES = {  # (wing stiffness N m/rad, gamma deg, sidewind m/s): the public-API deployments
+    "rigid_gamma70_sw13": (float("inf"), 70.0, 13.0),
+    "k500_gamma70_sw13": (500.0, 70.0, 13.0),
+    "rigid_gamma120_sw13": (float("inf"), 120.0, 13.0),
+}
+
+
+def public_deployments(reps: int) -> dict:
+    """CPU ms (median and minimum over ``reps``) of one deployment through the public API that
+    every checkout has: ``simulate(AircraftParams(wing_stiffness=k), Schedule.fixed_gamma(g),
+    wind=(0, v, 0), record_interval=5e-3)``, launch to both wings locked (one ``advance`` per
+    5 ms record, as the environment steps)."""
+    import statistics
+    import time
+
+    from deploy_env import AircraftParams, Schedule, simulate
+
+    out = {}
+    for name, (k, g, v) in PUBLIC_CASES.items():
+        p, sched = AircraftParams(wing_stiffness=k), Schedule.fixed_gamma(g)
+
+        def run(p=p, sched=sched, v=v):
+            return simulate(p, sched, wind=(0.0, v, 0.0), record_interval=5e-3)
+
+        r = run()  # compile / load
+        times = []
+        for _ in range(reps):
+            c0 = time.process_time()
+            run()
+            times.append(1e3 * (time.process_time() - c0))
+        out[name] = {
+            "cpu_ms_median": statistics.median(times),
+            "cpu_ms_min": min(times),
+            "t_B": float(r.t_B),
+            "t_C": float(r.t_C),
+        }
+    return out
+
+
+def _child(argv) -> int:
+    """``--child OUT REPS``: the public deployments of whichever checkout is imported."""
+    import json
+
+    Path(argv[0]).write_text(json.dumps(public_deployments(int(argv[1]))))
+    return 0
+
+
+if __name__ == "__main__" and sys.argv[1:2] == ["--child"]:
+    raise SystemExit(_child(sys.argv[2:]))
+
+
+def count_assemblies(policy: str, steps: int) -> dict:
+    """Assemblies of M and f per env step of ``deploy_env/WingDeploy-v2`` (random or always
+    engaged actions), by what asked for them.  Run with NUMBA_DISABLE_JIT=1 (the same code as
+    plain Python, so every call can be counted; the numbers do not depend on the compiler)."""
+    import collections
+    import traceback
+
+    import gymnasium as gym
+    import numpy as np
+
+    import deploy_env  # noqa: F401
+    import deploy_env.physics.cache as cache_module
+
+    counts = collections.Counter()
+    assemble = cache_module.mass_matrix_and_forces_into
+    kinds = (  # the innermost named caller wins
+        ("_locate", "event location (partial steps)"),
+        ("_earliest_crossing", "earlier crossings before a cut"),
+        ("_hidden_angle_crossing", "turning points of hinge angles"),
+        ("_apply_event", "event application, contacts, clutch"),
+        ("set_transmission", "engage / release (the action)"),
+        ("reset_one", "reset"),
+        ("observe_one", "observation (avionics)"),
+        ("_all_events", "event functions at a sub-step's end (clutch torque)"),
+        ("rk4_from_k1", "RK4 stages 2-4"),
+        ("advance", "RK4 stage 1 (not shared)"),
+    )
+
+    def counted(*args):
+        names = [f.name for f in traceback.extract_stack(limit=16)]
+        for fn, label in kinds:
+            if fn in names:
+                counts[label] += 1
+                break
+        else:
+            counts["other"] += 1
+        return assemble(*args)
+
+    cache_module.mass_matrix_and_forces_into = counted
+    env = gym.make("deploy_env/WingDeploy-v2").unwrapped
+    rng = np.random.default_rng(0)
+    env.reset(seed=0)
+    episodes = 0
+    for _ in range(steps):
+        a = int(rng.integers(2)) if policy == "random" else 1
+        _, _, terminated, truncated, _ = env.step(a)
+        if terminated or truncated:
+            episodes += 1
+            env.reset()
+    per = {k: v / steps for k, v in counts.most_common()}
+    return {
+        "steps": steps,
+        "episodes": episodes,
+        "per_step": per,
+        "total_per_step": sum(per.values()),
+    }
+
+
+if __name__ == "__main__" and sys.argv[1:2] == ["--count-child"]:
+    import json
+
+    Path(sys.argv[2]).write_text(
+        json.dumps({pol: count_assemblies(pol, 600) for pol in ("random", "engaged")})
+    )
+    raise SystemExit(0)
+
 from deploy_env import cli  # noqa: E402  (imports numba)
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -65,6 +182,14 @@ def _parse():
         "--threads", type=cli.int_in(1, 256), default=1, help="NUMBA_NUM_THREADS (default 1)"
     )
     ap.add_argument("--no-sweep", action="store_true", help="skip the accuracy sweep")
+    ap.add_argument(
+        "--against",
+        metavar="REF",
+        help="another checkout (a directory or a git revision): only the public-API "
+        "deployments, side by side, alternating --rounds rounds",
+    )
+    ap.add_argument("--rounds", type=cli.int_in(1, 100), default=4)
+    ap.add_argument("--reps", type=cli.int_in(3, 10_000), default=51, help="deployments per round")
     return ap.parse_args()
 
 
@@ -107,8 +232,8 @@ from deploy_env.physics.state import NU, NX, SPEED, STATE  # noqa: E402
 from deploy_env.wind.field import wind_vector  # noqa: E402
 
 CONTROL_DT = 5e-3
-TARGET_RIGID_S = 3e-3
-TARGET_ELASTIC_S = 10e-3
+TARGET_RIGID_S = 1e-3  # one deployment, CPU median, quiet machine
+TARGET_ELASTIC_S = 3e-3
 K_ELASTIC = 500.0
 
 
@@ -617,8 +742,124 @@ def elastic_frequencies():
     }
 
 
+# ----------------------------------------------------------------------------- term costs
+@njit
+def _loop_mf_states(X, P, W, n):
+    M = np.empty((NU, NU))
+    f = np.empty(NU)
+    acc = 0.0
+    for i in range(n):
+        for j in range(X.shape[0]):
+            mass_matrix_and_forces_into(X[j], 1e-9 * i, P, W, M, f)
+            acc += f[8]
+    return acc
+
+
+TERM_SWITCHES = (  # (label, {packed parameter: value}): each row one more term off
+    ("full model", {}),
+    ("leeward wake off (ratio 1)", {"WAKE_RATIO": 1.0}),
+    ("body flow field off", {"BODY_FLOW": 0.0}),
+    ("body flow and Munk loads off", {"BODY_FLOW": 0.0, "MUNK": 0.0}),
+    ("aerodynamics off", {"AERO_ON": 0.0}),
+)
+
+
+def term_costs(quick: bool) -> dict:
+    """Where an assembly of M and f goes (per term, each row one more term off, over the states
+    of a real deployment: rigid, gamma 70, 10 m/s sidewind), the other per-step pieces, and the
+    assemblies per env step by what asks for them (counted, ``count_assemblies``)."""
+    import subprocess
+    import tempfile
+
+    from deploy_env.physics.params import PARAM
+
+    p = AircraftParams()
+    W = wind_vector(mean=(0.0, 10.0, 0.0))
+    r = simulate(p, Schedule.fixed_gamma(70.0), wind=(0.0, 10.0, 0.0), t_final=0.3)
+    X = np.ascontiguousarray(r.states[:: max(1, len(r.states) // 40)])
+    reps = 40 if quick else 200
+    rows = {}
+    for label, switches in TERM_SWITCHES:
+        P = p.pack()
+        for name, value in switches.items():
+            P[getattr(PARAM, name)] = value
+        _loop_mf_states(X, P, W, 2)
+        best = math.inf
+        for _ in range(7):
+            c0 = time.process_time()
+            _loop_mf_states(X, P, W, reps)
+            best = min(best, (time.process_time() - c0) / (reps * X.shape[0]))
+        rows[label] = 1e6 * best
+    labels = [lab for lab, _ in TERM_SWITCHES]
+    parts = {
+        f"{labels[i]} -> {labels[i + 1]}": rows[labels[i]] - rows[labels[i + 1]]
+        for i in range(len(labels) - 1)
+    }
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "counts.json"
+        env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+        subprocess.run(
+            [sys.executable, __file__, "--count-child", str(out)], env=env, check=True, cwd=ROOT
+        )
+        counts = json.loads(out.read_text())
+    return {
+        "mass_forces_us": rows,
+        "term_differences_us": parts,
+        "n_states": int(X.shape[0]),
+        "assemblies_per_env_step": counts,
+    }
+
+
+# ----------------------------------------------------------------------------- side by side
+def against_main(args):
+    """``--against REF``: the public deployments in this checkout and REF, alternating."""
+    import side_by_side as sbs
+
+    load0 = sbs.loadavg()
+    print(f"side by side with {args.against}: {args.rounds} rounds x {args.reps} deployments")
+    with sbs.checkout(args.against) as ref_tree:
+        runs = sbs.alternate(
+            Path(__file__), {"now": ROOT, "ref": ref_tree}, [str(args.reps)], args.rounds
+        )
+    med = {side: sbs.medians(rs) for side, rs in runs.items()}
+    ratio = {k: med["ref"][k]["cpu_ms_median"] / med["now"][k]["cpu_ms_median"] for k in med["now"]}
+    targets = {
+        "rigid_gamma70_sw13": TARGET_RIGID_S * 1e3,
+        "k500_gamma70_sw13": TARGET_ELASTIC_S * 1e3,
+    }
+    results = {
+        "against": args.against,
+        "rounds": args.rounds,
+        "reps": args.reps,
+        "loadavg_start": load0,
+        "loadavg_end": sbs.loadavg(),
+        "cpu_count": os.cpu_count(),
+        "runs": runs,
+        "median": med,
+        "speedup_ref_over_now": ratio,
+        "targets_cpu_ms": {
+            k: {"target": t, "reached": med["now"][k]["cpu_ms_median"],
+                "met": med["now"][k]["cpu_ms_median"] <= t}
+            for k, t in targets.items()
+        },
+    }  # fmt: skip
+    print(f"{'deployment':22s} {'now ms':>8s} {'ref ms':>8s} {'speed-up':>9s}  (median CPU)")
+    for k in med["now"]:
+        a, b = med["now"][k]["cpu_ms_median"], med["ref"][k]["cpu_ms_median"]
+        print(f"{k:22s} {a:8.3f} {b:8.3f} {ratio[k]:8.2f}x")
+    for k, t in results["targets_cpu_ms"].items():
+        print(
+            f"target {k}: {t['reached']:.3f} ms (<= {t['target']:g}) -> {'met' if t['met'] else 'NOT met'}"
+        )
+    print(f"load average at start / end: {load0} / {results['loadavg_end']}")
+    atomic_write(Path(args.out), json.dumps(results, indent=1, default=float))
+    print(f"wrote {args.out}")
+
+
 # ----------------------------------------------------------------------------- main
 def main(args):
+    if args.against:
+        return against_main(args)
     t_start = time.perf_counter()
     meta = {
         "python": platform.python_version(),
@@ -673,6 +914,15 @@ def main(args):
             f" / {row['simulate_default']['cpu_ms_median']:7.2f}  (target {row['target_ms']:.0f} ms:"
             f" {'met' if row['meets_target'] else 'MISSED'})"
         )
+    terms = term_costs(args.quick)
+    results["terms"] = terms
+    print("\nOne assembly of M and f (compiled, us per state; each row one more term off):")
+    for label, us in terms["mass_forces_us"].items():
+        print(f"  {label:32s} {us:6.2f}")
+    for pol, row in terms["assemblies_per_env_step"].items():
+        print(f"Assemblies per env step, {pol} actions: {row['total_per_step']:.2f}")
+        for label, v in row["per_step"].items():
+            print(f"  {label:52s} {v:5.2f}")
     prof = profile_breakdown(rhs, deploy)
     results["profile"] = prof
     print("\nWhere the compiled deployment time goes (fractions):")
