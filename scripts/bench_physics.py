@@ -249,13 +249,15 @@ def _loop_derivative(x, P, W, mode, rigid, n):
 
 
 @njit
-def _loop_mass_forces(x, P, W, n):
+def _loop_mass_forces(X, P, W, n):
+    """n assemblies of M and f at each of the states X (2-D)."""
     M = np.empty((NU, NU))
     f = np.empty(NU)
     acc = 0.0
     for i in range(n):
-        mass_matrix_and_forces_into(x, 1e-9 * i, P, W, M, f)
-        acc += f[8] + M[8, 8]
+        for j in range(X.shape[0]):
+            mass_matrix_and_forces_into(X[j], 1e-9 * i, P, W, M, f)
+            acc += f[8] + M[8, 8]
     return acc
 
 
@@ -392,7 +394,8 @@ def bench_rhs(quick):
                         x, 0.0, P, W, mode, rigid, xd
                     )
                 ),
-                "mass_forces_compiled_us": 1e6 * _per_call_compiled(_loop_mass_forces, (x, P, W)),
+                "mass_forces_compiled_us": 1e6
+                * _per_call_compiled(_loop_mass_forces, (x[None, :], P, W)),
                 "constrained_solve_compiled_us": 1e6
                 * _per_call_compiled(_loop_solve, (M, f, n0, mode)),
                 "rk4_step_compiled_us": 1e6
@@ -743,18 +746,6 @@ def elastic_frequencies():
 
 
 # ----------------------------------------------------------------------------- term costs
-@njit
-def _loop_mf_states(X, P, W, n):
-    M = np.empty((NU, NU))
-    f = np.empty(NU)
-    acc = 0.0
-    for i in range(n):
-        for j in range(X.shape[0]):
-            mass_matrix_and_forces_into(X[j], 1e-9 * i, P, W, M, f)
-            acc += f[8]
-    return acc
-
-
 TERM_SWITCHES = (  # (label, {packed parameter: value}): each row one more term off
     ("full model", {}),
     ("leeward wake off (ratio 1)", {"WAKE_RATIO": 1.0}),
@@ -783,11 +774,11 @@ def term_costs(quick: bool) -> dict:
         P = p.pack()
         for name, value in switches.items():
             P[getattr(PARAM, name)] = value
-        _loop_mf_states(X, P, W, 2)
+        _loop_mass_forces(X, P, W, 2)
         best = math.inf
         for _ in range(7):
             c0 = time.process_time()
-            _loop_mf_states(X, P, W, reps)
+            _loop_mass_forces(X, P, W, reps)
             best = min(best, (time.process_time() - c0) / (reps * X.shape[0]))
         rows[label] = 1e6 * best
     labels = [lab for lab, _ in TERM_SWITCHES]
