@@ -361,6 +361,24 @@ class DeploymentBatch:
         Returns (obs (N, dim) float32, reward (N,), terminated (N,), success (N,), failure
         code (N,): -1 none, else the index in FAILURES); inactive entries are 0/False/-1.
         """
+        self._advance(actions, active)
+        out = self._out
+        return (
+            self._obs.astype(np.float32),
+            out[:, 0].copy(),
+            out[:, 1] > 0.5,
+            out[:, 2] > 0.5,
+            out[:, 3].astype(np.int64),
+        )
+
+    def step_first(self, actions: np.ndarray, active: np.ndarray):
+        """:meth:`step`, returning deployment 0's entries only, as Python scalars (the single
+        environment's step): (obs (dim,) float32, reward, terminated, success, failure code)."""
+        self._advance(actions, active)
+        r, terminated, success, failure = self._out[0].tolist()
+        return self._obs[0].astype(np.float32), r, terminated > 0.5, success > 0.5, int(failure)
+
+    def _advance(self, actions: np.ndarray, active: np.ndarray) -> None:
         step = _step_parallel if self.parallel else _step_serial
         step(
             self.X,
@@ -380,14 +398,6 @@ class DeploymentBatch:
             self._obs,
             self.CACHE,
             self._out,
-        )
-        out = self._out
-        return (
-            self._obs.astype(np.float32),
-            out[:, 0].copy(),
-            out[:, 1] > 0.5,
-            out[:, 2] > 0.5,
-            out[:, 3].astype(np.int64),
         )
 
     def observe(self) -> np.ndarray:

@@ -16,6 +16,8 @@ from deploy_env.envs.observation import OBS_BOUND, OBS_PRIVILEGED, OBS_SENSORS
 
 def check_discrete_action(action, n: int = 2) -> int:
     """A valid Discrete(n) action as int; anything else raises, naming the value and the range."""
+    if type(action) is int and 0 <= action < n:  # the common case first (a bool is no int here)
+        return action
     if isinstance(action, bool | np.bool_):
         raise ValueError(
             f"action must be an integer in {{0, ..., {n - 1}}}, got the bool {action!r}"
@@ -251,16 +253,15 @@ class WingDeployEnv(gym.Env):
             when = "after the episode ended" if self._ended else "before reset()"
             raise RuntimeError(f"step() called {when}; call reset() first")
         self._action[0] = check_discrete_action(action)
-        obs, reward, terminated, success, failure = self._batch.step(self._action, self._active)
+        obs, reward, done, success, failure = self._batch.step_first(self._action, self._active)
         info = self._batch.step_info(0)
-        done = bool(terminated[0])
         # safety net only: the deadline (deadline / control_dt steps) terminates every episode
         truncated = not done and int(self._batch.steps[0]) >= self.max_episode_steps
         if done or truncated:
-            info.update(self._batch.final_info(0, bool(success[0]), int(failure[0])))
+            info.update(self._batch.final_info(0, success, failure))
             self._needs_reset = True
             self._ended = True
-        return obs[0], float(reward[0]), done, truncated, info
+        return obs, reward, done, truncated, info
 
     def render(self):
         if self.render_mode is None:

@@ -1,0 +1,202 @@
+"""Write ``docs/speed.md`` from the benchmark results under ``results/speed/``.
+
+Every figure of the page comes from one of these files, written by the command named beside
+it; ``tests/test_docs_speed.py`` checks that the page is the one this script generates from
+them.
+
+    python scripts/speed_doc.py [--check]
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "results" / "speed"
+PAGE = ROOT / "docs" / "speed.md"
+
+ENV_CASES = (
+    ("single_raw_random", "single env, random actions"),
+    ("single_raw_engaged", "single env, always engaged"),
+    ("cartpole_raw_random", "CartPole-v1 (yardstick), random actions"),
+    ("vector_16_serial", "vector env N = 16, serial kernel"),
+    ("vector_256_serial", "vector env N = 256, serial kernel"),
+    ("vector_256_parallel", "vector env N = 256, `parallel=True`"),
+    ("vector_1024_serial", "vector env N = 1024, serial kernel"),
+    ("vector_1024_parallel", "vector env N = 1024, `parallel=True`"),
+)
+
+
+def _load(name: str) -> dict | None:
+    path = RESULTS / name
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
+def _load_text(doc: dict) -> str:
+    a, b = doc.get("loadavg_start"), doc.get("loadavg_end")
+    return f"load average {a[0]:.2f} at the start, {b[0]:.2f} at the end" if a and b else ""
+
+
+def env_section(ref: str) -> list[str]:
+    doc = _load(f"bench_env_vs_{ref}.json")
+    if doc is None:
+        return []
+    now, old = doc["median_steps_per_s"]["now"], doc["median_steps_per_s"]["ref"]
+    ids = doc["env_ids"]
+    lines = [
+        f"### Environment throughput against {ref}",
+        "",
+        f"`python scripts/bench_env.py --against {ref} --rounds {doc['rounds']} --seconds "
+        f"{doc['seconds_per_case']:g} --sizes 16 --out results/speed/bench_env_vs_{ref}.json`: "
+        f"{doc['rounds']} alternating rounds, one process per checkout and round, medians "
+        f"(env-steps per wall-clock second, resets included; {_load_text(doc)}; this checkout "
+        f"`{ids['now']}`, {ref} `{ids['ref']}`).",
+        "",
+        f"| case | this version | {ref} | ratio |",
+        "|---|---:|---:|---:|",
+    ]
+    for key, label in ENV_CASES:
+        if key in now and key in old:
+            lines.append(
+                f"| {label} | {now[key]:,.0f} | {old[key]:,.0f} | {now[key] / old[key]:.2f} |"
+            )
+    c = doc["single_over_cartpole"]
+    lines += [
+        "",
+        f"Single env over CartPole-v1: {c['now']:.3f} (this version), {c['ref']:.3f} ({ref}).",
+        "",
+    ]
+    lines += ["| target | reached | |", "|---|---:|---|"]
+    for name, t in doc["targets"].items():
+        lines.append(
+            f"| {name.replace('_', ' ')} >= {t['target']:g} | {t['reached']:.2f} | {'met' if t['met'] else '**not met**'} |"
+        )
+    return lines + [""]
+
+
+def physics_section(ref: str) -> list[str]:
+    doc = _load(f"bench_physics_vs_{ref}.json")
+    if doc is None:
+        return []
+    med = doc["median"]
+    lines = [
+        f"### One deployment against {ref}",
+        "",
+        f"`python scripts/bench_physics.py --against {ref} --rounds {doc['rounds']} --reps "
+        f"{doc['reps']} --out results/speed/bench_physics_vs_{ref}.json`: `simulate` from launch "
+        f"to both wings locked (LD, 13 m/s sidewind, one `advance` per 5 ms), CPU ms, medians of "
+        f"{doc['rounds']} alternating rounds of {doc['reps']} ({_load_text(doc)}).",
+        "",
+        f"| deployment | this version | {ref} | speed-up |",
+        "|---|---:|---:|---:|",
+    ]
+    for k in med["now"]:
+        a, b = med["now"][k]["cpu_ms_median"], med["ref"][k]["cpu_ms_median"]
+        lines.append(f"| {k.replace('_', ', ')} | {a:.3f} | {b:.3f} | {b / a:.2f}x |")
+    lines += [""]
+    for k, t in doc["targets_cpu_ms"].items():
+        lines.append(
+            f"* {k.replace('_', ', ')} <= {t['target']:g} ms: {t['reached']:.3f} ms, {'met' if t['met'] else '**not met**'}"
+        )
+    return lines + [""]
+
+
+def terms_section() -> list[str]:
+    doc = _load("bench_physics_terms.json")
+    if doc is None:
+        return []
+    t = doc["terms"]
+    lines = [
+        "### Where the time goes",
+        "",
+        "`python scripts/bench_physics.py --quick --no-sweep --out "
+        "results/speed/bench_physics_terms.json`. One assembly of M and f (compiled, microseconds "
+        f"per state over {t['n_states']} states of a deployment; each row one more term off):",
+        "",
+        "| model | M and f (us) |",
+        "|---|---:|",
+    ]
+    for label, us in t["mass_forces_us"].items():
+        lines.append(f"| {label} | {us:.2f} |")
+    lines += ["", "Assemblies of M and f per env step (counted, 600 steps of `WingDeploy-v2`):", ""]
+    pols = list(t["assemblies_per_env_step"])
+    lines += ["| asked for by | " + " | ".join(f"{p} actions" for p in pols) + " |"]
+    lines += ["|---|" + "---:|" * len(pols)]
+    labels = []
+    for p in pols:
+        for k in t["assemblies_per_env_step"][p]["per_step"]:
+            if k not in labels:
+                labels.append(k)
+    for k in labels:
+        vals = [t["assemblies_per_env_step"][p]["per_step"].get(k, 0.0) for p in pols]
+        lines.append(f"| {k} | " + " | ".join(f"{v:.2f}" for v in vals) + " |")
+    tot = [t["assemblies_per_env_step"][p]["total_per_step"] for p in pols]
+    lines.append("| **all** | " + " | ".join(f"**{v:.2f}**" for v in tot) + " |")
+    return lines + [""]
+
+
+def training_section() -> list[str]:
+    rows = [(n, _load(f"profile_training_{n}.json")) for n in ("now", "bb31196")]
+    rows = [(n, d) for n, d in rows if d is not None]
+    if not rows:
+        return []
+    lines = [
+        "### Training",
+        "",
+        "`python scripts/profile_training.py --profile-out results/speed/profile_training_now.json "
+        "--out RUN --quiet --no-progress-bar` (`train.py`'s defaults otherwise), the two versions "
+        "run at the same time, one core each; the environment's time is every call into "
+        "`DeploymentBatch.step`, `reset_one` and `observe` (the training VecEnv and the "
+        "validations).",
+        "",
+        "| version | wall (s) | CPU (s) | in the environment (s) | share |",
+        "|---|---:|---:|---:|---:|",
+    ]
+    for n, d in rows:
+        lines.append(
+            f"| {n} | {d['wall_s']:.0f} | {d['cpu_s']:.0f} | {d['env_s']:.0f} | {100 * d['env_share_of_wall']:.1f} % |"
+        )
+    return lines + [""]
+
+
+def page() -> str:
+    lines = [
+        "# Speed",
+        "",
+        "Generated by `python scripts/speed_doc.py` from the files under `results/speed/`; each",
+        "section names the command that wrote its file. Every comparison is measured side by side",
+        "in one run on one machine (alternating rounds), since these machines are shared and a",
+        "single figure depends on the load.",
+        "",
+    ]
+    meta = _load("machine.json")
+    if meta:
+        lines += [f"Machine: {meta['description']}; measured {meta['date']}.", ""]
+    for ref in ("b0f80f7", "bb31196"):
+        lines += env_section(ref)
+    for ref in ("b0f80f7", "bb31196"):
+        lines += physics_section(ref)
+    lines += terms_section()
+    lines += training_section()
+    notes = RESULTS / "notes.md"
+    if notes.is_file():
+        lines += notes.read_text().rstrip("\n").splitlines() + [""]
+    return "\n".join(lines).rstrip("\n") + "\n"
+
+
+def main(argv) -> int:
+    text = page()
+    if argv[:1] == ["--check"]:
+        if not PAGE.is_file() or PAGE.read_text() != text:
+            print(f"{PAGE} is not the page generated from {RESULTS}: run scripts/speed_doc.py")
+            return 1
+        return 0
+    PAGE.write_text(text)
+    print(f"wrote {PAGE}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1:]))
