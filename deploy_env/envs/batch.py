@@ -39,6 +39,7 @@ from deploy_env.physics.integrator import (
 from deploy_env.physics.kinematics import euler_321
 from deploy_env.physics.simulate import initial_state
 from deploy_env.physics.state import NU, NX, SPEED, STATE
+from deploy_env.physics.validity import NVB, state_is_physical, validity_bounds, wind_speed_bound
 from deploy_env.wind.distribution import (
     STREAM_RANDOMIZE,
     STREAM_SENSOR_NOISE,
@@ -97,10 +98,13 @@ def _observe(e, X, MODE, T, P, W, K, steps, NOISE, O, CACHE):
 
 
 @njit(cache=True)
-def _step_one(e, X, MODE, MET, T, P, W, DT, SCHED, action, K, prev, steps, NOISE, O, CACHE, out):
-    """One control interval of deployment e: transmission target, integration, observation,
-    reward and end (:func:`~deploy_env.envs.reward.reward_and_end`).  ``out[e]`` = (reward,
-    terminated, success, failure code)."""
+def _step_one(
+    e, X, MODE, MET, T, P, W, DT, SCHED, action, K, prev, steps, NOISE, O, CACHE, VBND, out
+):
+    """One control interval of deployment e: transmission target, integration, the physical
+    validity check (physics/validity.py, bounds ``VBND[e]``), observation, reward and end
+    (:func:`~deploy_env.envs.reward.reward_and_end`).  ``out[e]`` = (reward, terminated,
+    success, failure code)."""
     x = X[e]
     mode = MODE[e]
     met = MET[e]
@@ -111,14 +115,8 @@ def _step_one(e, X, MODE, MET, T, P, W, DT, SCHED, action, K, prev, steps, NOISE
     set_transmission(x, T[e], P[e], W[e], mode, met, action != 0, cache)
     T[e] = advance(x, mode, met, T[e], T[e] + K[TASK.DT], P[e], W[e], DT[e], SCHED[e], cache)
     steps[e] += 1
-    diverged = False
-    for i in range(x.shape[0]):
-        if not math.isfinite(x[i]):
-            diverged = True
-    for i in range(met.shape[0]):
-        if not math.isfinite(met[i]):
-            diverged = True
-    if diverged:  # keep the last finite state: no NaN reaches obs, reward or info
+    diverged = state_is_physical(x, met, T[e], VBND[e], METRIC.I_B, METRIC.I_C) != 0
+    if diverged:  # keep the last valid state: no NaN nor impossible value reaches obs or info
         x[:] = x0
         mode[:] = mode0
         met[:] = met0
@@ -133,11 +131,28 @@ def _step_one(e, X, MODE, MET, T, P, W, DT, SCHED, action, K, prev, steps, NOISE
 
 @njit(cache=True)
 def _step_or_idle(
-    e, X, MODE, MET, T, P, W, DT, SCHED, actions, active, K, prev, steps, NOISE, O, CACHE, out
+    e, X, MODE, MET, T, P, W, DT, SCHED, actions, active, K, prev, steps, NOISE, O, CACHE, VBND, out
 ):
     if active[e]:
         _step_one(
-            e, X, MODE, MET, T, P, W, DT, SCHED, actions[e], K, prev, steps, NOISE, O, CACHE, out
+            e,
+            X,
+            MODE,
+            MET,
+            T,
+            P,
+            W,
+            DT,
+            SCHED,
+            actions[e],
+            K,
+            prev,
+            steps,
+            NOISE,
+            O,
+            CACHE,
+            VBND,
+            out,
         )
         return
     # reset (or idle) since the last step: hand back its current observation
@@ -150,7 +165,7 @@ def _step_or_idle(
 
 @njit(cache=True)
 def _step_serial(
-    X, MODE, MET, T, P, W, DT, SCHED, actions, active, K, prev, steps, NOISE, O, CACHE, out
+    X, MODE, MET, T, P, W, DT, SCHED, actions, active, K, prev, steps, NOISE, O, CACHE, VBND, out
 ):
     for e in range(X.shape[0]):
         _step_or_idle(
@@ -171,13 +186,14 @@ def _step_serial(
             NOISE,
             O,
             CACHE,
+            VBND,
             out,
         )
 
 
 @njit(cache=True, parallel=True)
 def _step_parallel(
-    X, MODE, MET, T, P, W, DT, SCHED, actions, active, K, prev, steps, NOISE, O, CACHE, out
+    X, MODE, MET, T, P, W, DT, SCHED, actions, active, K, prev, steps, NOISE, O, CACHE, VBND, out
 ):
     for e in prange(X.shape[0]):
         _step_or_idle(
@@ -198,6 +214,7 @@ def _step_parallel(
             NOISE,
             O,
             CACHE,
+            VBND,
             out,
         )
 
@@ -245,6 +262,8 @@ class DeploymentBatch:
         self.prev = np.zeros((n, NPREV))  # what the reward remembers (reward.PREV_ROWS)
         # each deployment's assembly cache (physics/cache.py): M and f of its last state
         self.CACHE = np.zeros((n, NCACHE))
+        # each deployment's physical validity bounds (physics/validity.py), set at reset
+        self.VBND = np.zeros((n, NVB))
         self._out = np.zeros((n, 4))
         self.K = task_constants(config)
         self.scenarios: list[dict | None] = [None] * n
@@ -309,6 +328,7 @@ class DeploymentBatch:
         self.steps[i] = 0
         self.prev[i] = 0.0
         self.CACHE[i] = 0.0  # new parameters and wind: nothing cached holds
+        self.VBND[i] = validity_bounds(params, self.X[i], wind_speed_bound(self.W[i]))
         resolve_contacts(
             self.X[i],
             0.0,
@@ -342,6 +362,7 @@ class DeploymentBatch:
         "prev",
         "NOISE",
         "CACHE",
+        "VBND",
     )
     """Every per-deployment array: a deployment is these rows and its scenario, nothing else."""
 
@@ -379,6 +400,7 @@ class DeploymentBatch:
             self.NOISE,
             self._obs,
             self.CACHE,
+            self.VBND,
             self._out,
         )
         out = self._out

@@ -10,7 +10,9 @@ The reward (weights in :class:`~deploy_env.envs.config.RewardWeights`)::
         - failure_penalty                            on failure
 
 Failures, by code (the index in ``FAILURES``): the deadline passed, the peak |roll| beyond the
-roll limit, the state (or an observation) out of range.  The constants travel to the compiled
+roll limit, the state out of range (physically impossible or diverged: physics/validity.py;
+or an observation outside its Box).  The last one ends the episode even where both wings have
+locked: never a success.  The constants travel to the compiled
 step as one flat vector ``K``, laid out by the table ``TASK_ROWS`` (offsets ``TASK.<name>``).
 """
 
@@ -84,7 +86,11 @@ def task_constants(config) -> np.ndarray:
 @njit(cache=True)
 def reward_and_end(x, mode, met, t, K, prev, o, diverged):
     """(reward, success, failure code or -1) of the step that led to ``x``; updates ``prev``
-    and, on a state out of range, hands back a bounded, finite observation ``o``."""
+    and, on a state out of range, hands back a bounded, finite observation ``o``.
+
+    ``diverged``: the step's state failed the physical validity check (physics/validity.py)
+    and ``x`` is the last valid state.  A diverged step, or an observation outside
+    [-OBS_BOUND, OBS_BOUND], is the failure FAIL_RANGE even where both wings have locked."""
     lock_b = mode[0] == LOCK
     lock_c = mode[1] == LOCK
     peak = math.degrees(met[METRIC.PEAK_ROLL])
@@ -114,12 +120,13 @@ def reward_and_end(x, mode, met, t, K, prev, o, diverged):
             failure = FAIL_DEADLINE
         if peak > K[TASK.ROLL_LIMIT]:
             failure = FAIL_ROLL
-        if not in_range:
-            failure = FAIL_RANGE
-            for i in range(o.shape[0]):  # hand over a bounded, finite observation
-                if not math.isfinite(o[i]):
-                    o[i] = 0.0
-                o[i] = min(OBS_BOUND, max(-OBS_BOUND, o[i]))
+    if not in_range:  # never a success: the locks of an unphysical state are not real
+        success = False
+        failure = FAIL_RANGE
+        for i in range(o.shape[0]):  # hand over a bounded, finite observation
+            if not math.isfinite(o[i]):
+                o[i] = 0.0
+            o[i] = min(OBS_BOUND, max(-OBS_BOUND, o[i]))
     if success:
         r += K[TASK.SUCCESS]
     if failure >= 0:

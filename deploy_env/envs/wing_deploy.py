@@ -170,7 +170,12 @@ class WingDeployEnv(gym.Env):
 
     ## Episode end
     Terminated on success (both wings locked) or failure: ``"deadline"`` (``deadline`` s, 1.5,
-    passed), ``"roll_limit"`` (|roll| beyond ``roll_limit_deg``, 90), ``"state_out_of_range"``.
+    passed), ``"roll_limit"`` (|roll| beyond ``roll_limit_deg``, 90), ``"state_out_of_range"``
+    (an observation beyond +-10, or a state that fails the physical validity check of
+    ``deploy_env/physics/validity.py``: non-finite, a rate, angle or lock impulse beyond its
+    bound, docs/MODEL.md 3.1; the episode then ends with the last valid state and its
+    observation).  ``"state_out_of_range"`` ends the episode even where both wings have locked:
+    it is never a success.
     The env ends every episode itself at its deadline, after ``ceil(deadline / control_dt)``
     steps (300 by default); no ``TimeLimit`` is registered.  As a safety net it truncates 10
     steps beyond that (``max_episode_steps``), with the end info.  ``gym.make(...,

@@ -43,6 +43,12 @@ from deploy_env.physics.integrator import (
 from deploy_env.physics.kinematics import euler_321
 from deploy_env.physics.params import PARAM, AircraftParams
 from deploy_env.physics.state import NX, SPEED, STATE
+from deploy_env.physics.validity import (
+    invalid_reason,
+    state_is_physical,
+    validity_bounds,
+    wind_speed_bound,
+)
 from deploy_env.wind.field import WIND, wind_vector
 
 
@@ -107,6 +113,10 @@ class Result:
     transmission: np.ndarray | None = field(default=None, repr=False)
     """(n,) int: the transmission state at each record (constraints.TRANS_*: released,
     sticking, slipping with u9 > u10, slipping with u9 < u10)."""
+    invalid: str | None = None
+    """None, or why the deployment left the physically possible (physics/validity.py: a
+    diverged integrator, a rate or impulse beyond its energy bound): the simulation stopped
+    at the last valid record, ``success`` is False and ``failure`` "state_out_of_range"."""
 
     @property
     def q9(self) -> np.ndarray:
@@ -189,8 +199,9 @@ TUBE_DEFLECTION_MAX = (
 # whole randomization range of the environment (k >= 100 N m/rad, T0 <= 5 N m: q7 <= 0.086 rad)
 
 
-def _finish(params, times, states, engaged, met, t_final) -> Result:
-    both = met[METRIC.T_B] >= 0.0 and met[METRIC.T_C] >= 0.0
+def _finish(params, times, states, engaged, met, t_final, invalid=None) -> Result:
+    both = met[METRIC.T_B] >= 0.0 and met[METRIC.T_C] >= 0.0 and invalid is None
+    failure = "state_out_of_range" if invalid is not None else None if both else "deadline"
     trans = np.asarray(engaged, dtype=np.int64)
     return Result(
         time=np.asarray(times),
@@ -204,9 +215,10 @@ def _finish(params, times, states, engaged, met, t_final) -> Result:
         peak_roll_deg=math.degrees(met[METRIC.PEAK_ROLL]),
         t_release=float(met[METRIC.T_RELEASE]) if met[METRIC.T_RELEASE] >= 0.0 else None,
         success=bool(both),
-        failure=None if both else "deadline",
+        failure=failure,
         metrics=met.copy(),
         transmission=trans,
+        invalid=invalid,
     )
 
 
@@ -254,7 +266,9 @@ def simulate(
 
     ``wind``: a (north, east, down) mean wind in m/s, or a packed wind vector (wind_field).
     ``dt``: RK4 sub-step, default ``default_substep(params)``.  The trajectory is recorded
-    every ``record_interval`` s and at every event.
+    every ``record_interval`` s and at every event.  After every record the state passes the
+    physical validity check (physics/validity.py); a state that fails it ends the simulation at
+    the last valid record with ``Result.invalid`` saying why (``success`` False).
     """
     params = AircraftParams() if params is None else params
     schedule = Schedule() if schedule is None else schedule
@@ -288,17 +302,29 @@ def simulate(
     if mode[MODE_ENGAGED] and sched[0] <= mean_q:
         set_transmission(x, 0.0, P, W, mode, met, False, cache)
     resolve_contacts(x, 0.0, P, W, mode, rigid, met, cache)
+    bounds = validity_bounds(params, x, wind_speed_bound(W))
+    invalid = _check(x, met, 0.0, bounds)
     marks = _time_marks(schedule, t_final)
     dt = default_substep(params) if dt is None else float(dt)
     times, states, engaged = [0.0], [x.copy()], [int(mode[MODE_ENGAGED])]
     t = 0.0
     step = _rk4_segment if method == "rk4" else _reference_segment
-    while t < t_final - 1e-15:
+    while t < t_final - 1e-15 and invalid is None:
         t_next = min(t_final, t + record_interval)
         for tm, _target in marks:
             if t < tm < t_next:
                 t_next = tm
-        t = step(x, mode, met, t, t_next, P, W, dt, sched, rigid, times, states, engaged, cache)
+        last = (x.copy(), mode.copy(), met.copy(), len(times))
+        try:
+            t = step(x, mode, met, t, t_next, P, W, dt, sched, rigid, times, states, engaged, cache)
+        except (ZeroDivisionError, FloatingPointError) as error:  # the compiled core diverged
+            t = t_next
+            invalid = f"the integration failed ({type(error).__name__}) before t = {t:.6g} s"
+        invalid = invalid or _check(x, met, t, bounds)
+        if invalid is not None:  # back to the last valid record
+            x[:], mode[:], met[:], n = last
+            del times[n:], states[n:], engaged[n:]
+            break
         for tm, target in marks:
             if abs(t - tm) < 1e-12:
                 set_transmission(x, t, P, W, mode, met, target, cache)
@@ -307,7 +333,13 @@ def simulate(
         engaged.append(int(mode[MODE_ENGAGED]))
         if stop_when_locked and mode[0] == LOCK and mode[1] == LOCK:
             break
-    return _finish(params, times, states, engaged, met, t_final)
+    return _finish(params, times, states, engaged, met, t_final, invalid)
+
+
+def _check(x, met, t, bounds) -> str | None:
+    """None if the state is physically possible (physics/validity.py), else the reason."""
+    code = state_is_physical(x, met, float(t), bounds, METRIC.I_B, METRIC.I_C)
+    return invalid_reason(code, x, t, bounds)
 
 
 def _rk4_segment(
