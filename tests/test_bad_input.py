@@ -173,6 +173,12 @@ BAD_INPUT_CASES = [
         r"wing_mass.*\(0.0001, 100\].*-0.25",
     ),
     (
+        "wing lighter than its apparent mass (issue 25: too stiff for the 5 ms step)",
+        lambda: AircraftParams(wing_mass=0.001, spring_preload=10.0),
+        ValueError,
+        r"wing_mass must be >= 0.0102 kg, the apparent mass.*got 0.001",
+    ),
+    (
         "gamma0 out of (0, 180)",
         lambda: AircraftParams(gamma0_deg=180.0),
         ValueError,

@@ -74,13 +74,28 @@ PARAM_ROWS = (
 PARAM, NP = packed_layout("PARAM", PARAM_ROWS)
 
 
+# The wing must outweigh the air its strips carry along: the 2-D apparent mass of a flat plate
+# moving normal to itself, (pi/4) rho c^2 per metre of span, over the semispan s, at the upper
+# limit of air_density (so a randomized density never makes a valid aircraft invalid).  The
+# quasi-steady strip model has no apparent mass, and a lighter wing is outside it: its hinge's
+# aerodynamic damping rate, about rho c s^2 |u9| / m, exceeds what RK4 integrates at the 5 ms
+# step (issue 25: wing_mass = 0.001 kg, 0.003 kg diverge at the default geometry, 0.01 kg does
+# not; the bound there is 0.0102 kg, the default wing 0.25 kg is 24 times it).
+APPARENT_MASS_DENSITY = 2.0  # kg/m^3, the upper limit of air_density
+
+
+def wing_apparent_mass(chord: float, semispan: float) -> float:
+    """kg, (pi/4) rho c^2 s at rho = APPARENT_MASS_DENSITY: the least ``wing_mass``."""
+    return APPARENT_MASS_DENSITY * math.pi / 4.0 * chord * chord * semispan
+
+
 # name: (lo, hi, lo_open, unit) of every scalar field (checks.number: a bool or a string is
 # not a number; finite; the message names the field, the range and the unit)
 FIELD_RANGES = {
     "fuselage_mass": (1e-3, 1e3, True, "kg"),
     "fuselage_length": (1e-2, 1e2, True, "m"),
     "fuselage_diameter": (1e-3, 10.0, True, "m"),
-    "wing_mass": (1e-4, 1e2, True, "kg"),
+    "wing_mass": (1e-4, 1e2, True, "kg"),  # and >= the apparent mass (APPARENT_MASS_DENSITY)
     "wing_semispan": (1e-2, 1e2, True, "m"),
     "wing_chord": (1e-3, 10.0, True, "m"),
     "air_density": (0.0, 2.0, False, "kg/m^3"),
@@ -236,6 +251,15 @@ class AircraftParams:
         checks.number(
             "gamma0_deg", self.gamma0_deg, 0.0, 180.0, lo_open=True, hi_open=True, unit="deg"
         )
+        m_min = wing_apparent_mass(float(self.wing_chord), float(self.wing_semispan))
+        if float(self.wing_mass) < m_min:
+            raise ValueError(
+                f"wing_mass must be >= {m_min:.3g} kg, the apparent mass (pi/4) rho c^2 s of a "
+                f"wing of chord {float(self.wing_chord):g} m and semispan "
+                f"{float(self.wing_semispan):g} m at rho = {APPARENT_MASS_DENSITY:g} kg/m^3 (a "
+                "lighter wing is outside the strip model and too stiff for its 5 ms step), "
+                f"got {self.wing_mass!r}"
+            )
         half = float(self.wing_chord) / 2
         checks.number("wing_cg_chord_offset", self.wing_cg_chord_offset, -half, half, unit="m")
         checks.integer("n_strips", self.n_strips, 1, 64)
