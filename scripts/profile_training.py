@@ -6,7 +6,8 @@ compiled physics and task kernel of the training VecEnv and of the validation ru
 wrapping those three methods for the duration (a measurement of this process only; nothing is
 changed on disk beyond what train.py itself writes).  Prints and writes (``--profile-out``,
 default ``results/profile_training.json``) the wall time, the time in the environment, its
-share, and the training steps/s.
+share (of the training phase, the validations included, and of the whole run), and the
+training steps/s.
 
     python scripts/profile_training.py --profile-out results/profile_training.json [train.py arguments]
 """
@@ -49,29 +50,45 @@ def main(argv: list[str]) -> int:
 
     for name in spent:
         setattr(DeploymentBatch, name, timed(name))
-    from agents.training import main as train_main
+    import agents.training.cli as training_cli
 
+    comparison = training_cli.final_comparison
+    at_comparison = []  # the environment's time when the final comparison starts
+
+    def timed_comparison(*args, **kwargs):
+        at_comparison.append(sum(t for _, t in spent.values()))
+        return comparison(*args, **kwargs)
+
+    training_cli.final_comparison = timed_comparison
     t0, c0 = time.perf_counter(), time.process_time()
     try:
-        train_main(argv)
+        result = training_cli.main(argv)
     finally:
         for name, fn in originals.items():
             setattr(DeploymentBatch, name, fn)
+        training_cli.final_comparison = comparison
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     env = sum(t for _, t in spent.values())
+    train_s = float(result["train_seconds"])
+    env_train = at_comparison[0] if at_comparison else env
     doc = {
         "argv": argv,
         "wall_s": wall,
         "cpu_s": cpu,
         "env_s": env,
         "env_share_of_wall": env / wall,
+        "train_s": train_s,
+        "timesteps": int(result["num_timesteps"]),
+        "train_steps_per_s": int(result["num_timesteps"]) / train_s,
+        "env_in_training_s": env_train,
+        "env_share_of_training": env_train / train_s,
         "env_calls": {k: {"calls": c, "seconds": t} for k, (c, t) in spent.items()},
         "loadavg_end": list(os.getloadavg()),
     }
     print(
-        f"wall {wall:.1f} s, CPU {cpu:.1f} s; in the environment {env:.1f} s = "
-        f"{100 * env / wall:.1f} % of the wall time "
-        f"({spent['step'][0]} batch steps, {spent['reset_one'][0]} resets)"
+        f"training {train_s:.1f} s ({doc['train_steps_per_s']:,.0f} steps/s), of it in the "
+        f"environment {env_train:.1f} s = {100 * env_train / train_s:.1f} %; whole run wall "
+        f"{wall:.1f} s, CPU {cpu:.1f} s, in the environment {env:.1f} s"
     )
     atomic_write(out, json.dumps(doc, indent=1) + "\n")
     print(f"wrote {out}")

@@ -146,17 +146,18 @@ def training_section() -> list[str]:
         "### Training",
         "",
         "`python scripts/profile_training.py --profile-out results/speed/profile_training_now.json "
-        "--out RUN --quiet --no-progress-bar` (`train.py`'s defaults otherwise), the two versions "
-        "run at the same time, one core each; the environment's time is every call into "
-        "`DeploymentBatch.step`, `reset_one` and `observe` (the training VecEnv and the "
-        "validations).",
+        "--out RUN --no-final-eval --quiet --no-progress-bar` (`train.py`'s defaults otherwise: "
+        "PPO, 1.2M steps, 32 sub-environments, one torch thread); the two versions ran at the same "
+        "time, one core each. The environment's time is every call into `DeploymentBatch.step`, "
+        "`reset_one` and `observe` (the training VecEnv and the validations during training).",
         "",
-        "| version | wall (s) | CPU (s) | in the environment (s) | share |",
+        "| version | training (s) | steps/s | in the environment (s) | share of training |",
         "|---|---:|---:|---:|---:|",
     ]
     for n, d in rows:
         lines.append(
-            f"| {n} | {d['wall_s']:.0f} | {d['cpu_s']:.0f} | {d['env_s']:.0f} | {100 * d['env_share_of_wall']:.1f} % |"
+            f"| {n} | {d['train_s']:.0f} | {d['train_steps_per_s']:,.0f} | "
+            f"{d['env_in_training_s']:.0f} | {100 * d['env_share_of_training']:.1f} % |"
         )
     return lines + [""]
 

@@ -98,13 +98,12 @@ def _observe(e, X, MODE, T, P, W, K, steps, NOISE, O, CACHE):
 
 
 @njit(cache=True)
-def _step_one(
-    e, X, MODE, MET, T, P, W, DT, SCHED, action, K, prev, steps, NOISE, O, CACHE, VBND, out
-):
+def _step_one(e, action, arrays):
     """One control interval of deployment e: transmission target, integration, the physical
     validity check (physics/validity.py, bounds ``VBND[e]``), observation, reward and end
     (:func:`~deploy_env.envs.reward.reward_and_end`).  ``out[e]`` = (reward, terminated,
-    success, failure code)."""
+    success, failure code).  ``arrays``: the batch's arrays (``DeploymentBatch.KERNEL_ARRAYS``)."""
+    X, MODE, MET, T, P, W, DT, SCHED, K, prev, steps, NOISE, O, CACHE, VBND, out = arrays
     x = X[e]
     mode = MODE[e]
     met = MET[e]
@@ -130,32 +129,12 @@ def _step_one(
 
 
 @njit(cache=True)
-def _step_or_idle(
-    e, X, MODE, MET, T, P, W, DT, SCHED, actions, active, K, prev, steps, NOISE, O, CACHE, VBND, out
-):
+def _step_or_idle(e, actions, active, arrays):
     if active[e]:
-        _step_one(
-            e,
-            X,
-            MODE,
-            MET,
-            T,
-            P,
-            W,
-            DT,
-            SCHED,
-            actions[e],
-            K,
-            prev,
-            steps,
-            NOISE,
-            O,
-            CACHE,
-            VBND,
-            out,
-        )
+        _step_one(e, actions[e], arrays)
         return
     # reset (or idle) since the last step: hand back its current observation
+    X, MODE, MET, T, P, W, DT, SCHED, K, prev, steps, NOISE, O, CACHE, VBND, out = arrays
     _observe(e, X, MODE, T, P, W, K, steps, NOISE, O, CACHE)
     out[e, 0] = 0.0
     out[e, 1] = 0.0
@@ -164,59 +143,15 @@ def _step_or_idle(
 
 
 @njit(cache=True)
-def _step_serial(
-    X, MODE, MET, T, P, W, DT, SCHED, actions, active, K, prev, steps, NOISE, O, CACHE, VBND, out
-):
-    for e in range(X.shape[0]):
-        _step_or_idle(
-            e,
-            X,
-            MODE,
-            MET,
-            T,
-            P,
-            W,
-            DT,
-            SCHED,
-            actions,
-            active,
-            K,
-            prev,
-            steps,
-            NOISE,
-            O,
-            CACHE,
-            VBND,
-            out,
-        )
+def _step_serial(actions, active, arrays):
+    for e in range(arrays[0].shape[0]):
+        _step_or_idle(e, actions, active, arrays)
 
 
 @njit(cache=True, parallel=True)
-def _step_parallel(
-    X, MODE, MET, T, P, W, DT, SCHED, actions, active, K, prev, steps, NOISE, O, CACHE, VBND, out
-):
-    for e in prange(X.shape[0]):
-        _step_or_idle(
-            e,
-            X,
-            MODE,
-            MET,
-            T,
-            P,
-            W,
-            DT,
-            SCHED,
-            actions,
-            active,
-            K,
-            prev,
-            steps,
-            NOISE,
-            O,
-            CACHE,
-            VBND,
-            out,
-        )
+def _step_parallel(actions, active, arrays):
+    for e in prange(arrays[0].shape[0]):
+        _step_or_idle(e, actions, active, arrays)
 
 
 @njit(cache=True)
@@ -274,6 +209,8 @@ class DeploymentBatch:
         rows = config.max_steps + 1 if self.noisy else 1
         self.NOISE = np.zeros((n, rows, len(NOISE_ROWS)))
         self._noise_std = noise_std(config.control_dt, config.params.gamma0, config.sensor_noise)
+        # the arrays are written in place, never replaced: one tuple serves every step
+        self._kernel_arrays = tuple(getattr(self, name) for name in self.KERNEL_ARRAYS)
 
     # ---- reset
     def reset_one(self, i: int, rng: np.random.Generator, options: dict) -> None:
@@ -348,6 +285,26 @@ class DeploymentBatch:
         )
         self.scenarios[i] = {k: scen[k] for k in SCENARIO_KEYS}
 
+    KERNEL_ARRAYS = (
+        "X",
+        "MODE",
+        "MET",
+        "T",
+        "P",
+        "W",
+        "DT",
+        "SCHED",
+        "K",
+        "prev",
+        "steps",
+        "NOISE",
+        "_obs",
+        "CACHE",
+        "VBND",
+        "_out",
+    )
+    """The arrays the step kernel takes, in its order (one tuple: ``_step_one`` unpacks it)."""
+
     # ---- copy (planners: branch a deployment and try another action sequence from there)
     SLOT_ARRAYS = (
         "X",
@@ -401,26 +358,7 @@ class DeploymentBatch:
 
     def _advance(self, actions: np.ndarray, active: np.ndarray) -> None:
         step = _step_parallel if self.parallel else _step_serial
-        step(
-            self.X,
-            self.MODE,
-            self.MET,
-            self.T,
-            self.P,
-            self.W,
-            self.DT,
-            self.SCHED,
-            actions,
-            active,
-            self.K,
-            self.prev,
-            self.steps,
-            self.NOISE,
-            self._obs,
-            self.CACHE,
-            self.VBND,
-            self._out,
-        )
+        step(actions, active, self._kernel_arrays)
 
     def observe(self) -> np.ndarray:
         _observe_all(
