@@ -1,8 +1,8 @@
 """deploy-env: Gymnasium environment of the synchronized deployment of folding wings.
 
 Importing the package registers ``deploy_env/WingDeploy-v2`` and its variants
-``WingDeployStrong-v2`` and ``WingDeployGusty-v2`` (:mod:`deploy_env.envs.variants`; single and
-vector entry points).  The physics layer (``params``, ``dynamics``, ``constraints``, ``integrator``,
+``WingDeployStrong-v2``, ``WingDeployGusty-v2`` and ``WingDeployNote-v2``
+(:mod:`deploy_env.envs.variants`; single and vector entry points).  The physics layer (``params``, ``dynamics``, ``constraints``, ``integrator``,
 ``simulate``) does not depend on Gymnasium.
 """
 

@@ -33,7 +33,8 @@ def test_scenario_sets_sizes_and_contents():
         assert seeds == [scenarios.seed_base(name) + k for k in range(len(sset))]
         assert min(seeds) >= scenarios.TRAINING_SEED_LIMIT
         assert scenarios.range_of(seeds[0]) == name == scenarios.range_of(seeds[-1])
-    for family, north, east in (("random", 15, 18), ("strong", 18, 25), ("gusty", 15, 18)):
+    families = (("random", 15, 18), ("strong", 18, 25), ("gusty", 15, 18), ("note", 15, 18))
+    for family, north, east in families:
         for name in (f"{family}-v2", f"validation-{family}-v2"):
             sset = scenarios.load_scenarios(name)
             assert len(sset) == 1000

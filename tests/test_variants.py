@@ -1,5 +1,6 @@
 """The registered task variants: each id makes the env with its own wind distribution, the
-shipped scenario families draw from the same distributions, and nothing else differs."""
+shipped scenario families draw from the same distributions, and nothing else differs but the
+note variant's parameter changes (tests/test_note_variant.py)."""
 
 from __future__ import annotations
 
@@ -12,7 +13,12 @@ from agents.scenarios.sets import FAMILIES
 from deploy_env.envs.variants import DEFAULT_WIND, ENV_ID, VARIANTS
 from deploy_env.wind.distribution import WindDistribution
 
-FAMILY_OF = {"WingDeploy": "random", "WingDeployStrong": "strong", "WingDeployGusty": "gusty"}
+FAMILY_OF = {
+    "WingDeploy": "random",
+    "WingDeployStrong": "strong",
+    "WingDeployGusty": "gusty",
+    "WingDeployNote": "note",
+}
 
 
 def test_default_id_and_winds():

@@ -8,8 +8,8 @@
         [--markdown results/headroom.md]
 
 For each variant (its scenario family: ``random`` = ``WingDeploy-v2``, ``strong`` =
-``WingDeployStrong-v2``, ``gusty`` = ``WingDeployGusty-v2``), on the first ``--episodes``
-scenarios of its test set:
+``WingDeployStrong-v2``, ``gusty`` = ``WingDeployGusty-v2``, ``note`` = ``WingDeployNote-v2``,
+run on that variant's aircraft), on the first ``--episodes`` scenarios of its test set:
 
 * **best constant**: the best of the 1-deg grid over [0, 120] deg chosen on the first
   ``--validation-episodes`` scenarios of its validation set (the honest baseline);
@@ -70,10 +70,11 @@ def variant_headroom(
     val_name = family_set_name(family, True)
     test = load_scenarios(test_name)[:episodes]
     val = load_scenarios(val_name)[:validation_episodes]
+    env_kwargs = FAMILIES[family].env_kwargs  # the variant's parameter changes (note's)
     t0 = time.perf_counter()
-    grid, val_table = gamma_sweep(val)
+    grid, val_table = gamma_sweep(val, env_kwargs)
     choice = constant_choice(grid, val_table)
-    _, table = gamma_sweep(test)
+    _, table = gamma_sweep(test, env_kwargs)
     j = int(np.flatnonzero(grid == choice["gamma_deg"])[0])
     constant = table[j]
     oracle = oracle_records(grid, table)
@@ -86,7 +87,8 @@ def variant_headroom(
         comparison_row("open-loop oracle (1 deg)", oracle, constant),
     ]
     for spec in policies:
-        recs = [spec.impl.run(w, test, spec.env_kwargs, 64) for w in spec.worker_specs()]
+        kw = {**spec.env_kwargs, **env_kwargs}
+        recs = [spec.impl.run(w, test, kw, 64) for w in spec.worker_specs()]
         for k, r in enumerate(recs):
             rows.append(
                 comparison_row(
@@ -95,7 +97,7 @@ def variant_headroom(
             )
         log(f"{test_name}: {spec.label} done")
     plan_rows = []
-    planner = ClairvoyantPlanner(every=plan_every, base_policies=plan_bases)
+    planner = ClairvoyantPlanner(env_kwargs, every=plan_every, base_policies=plan_bases)
     if plan_episodes > 0:
         m = min(plan_episodes, len(test))
         t1 = time.perf_counter()
@@ -138,6 +140,7 @@ def variant_headroom(
     return {
         "variant": FAMILIES[family].spec.id,
         "winds": FAMILIES[family].text,
+        "env_kwargs": env_kwargs,
         "test_set": test_name,
         "validation_set": val_name,
         "best_constant_deg": choice["gamma_deg"],
@@ -246,7 +249,7 @@ def main(argv=None) -> int:
             if f not in FAMILIES:
                 raise ValueError(f"--variants: unknown variant {f!r}; known {list(FAMILIES)}")
         if not families:
-            raise ValueError("--variants: give at least one of random, strong, gusty")
+            raise ValueError(f"--variants: give at least one of {', '.join(FAMILIES)}")
         checks.integer("--episodes", args.episodes, 1, 1000)
         checks.integer("--validation-episodes", args.validation_episodes, 1, 1000)
         checks.integer("--plan-episodes", args.plan_episodes, 0, 1000)

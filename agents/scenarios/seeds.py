@@ -19,9 +19,11 @@ range                      seeds                          used by
                                                           constant for random-v2 / sidewind-sweep
 ``validation-strong-v2``   [1.140e9, 1.150e9)             the best constant for strong-v2
 ``validation-gusty-v2``    [1.150e9, 1.160e9)             the best constant for gusty-v2
+``validation-note-v2``     [1.160e9, 1.170e9)             the best constant for note-v2
 ``random-v2``              [2.140e9, 2.150e9)             benchmark test set
 ``strong-v2``              [2.150e9, 2.160e9)             benchmark test set
 ``gusty-v2``               [2.160e9, 2.170e9)             benchmark test set
+``note-v2``                [2.170e9, 2.180e9)             benchmark test set
 ``sidewind-sweep``         [2.130e9, 2.140e9)             benchmark sweep (v1)
 ``user``                   [3e9, 4e9)                     default seeds of user files' scenarios
 =========================  =============================  ==========================================
@@ -43,9 +45,11 @@ SEED_RANGES: dict[str, tuple[int, int]] = {
     "validation-random-v2": (1_130_000_000, 1_130_000_000 + BLOCK),
     "validation-strong-v2": (1_140_000_000, 1_140_000_000 + BLOCK),
     "validation-gusty-v2": (1_150_000_000, 1_150_000_000 + BLOCK),
+    "validation-note-v2": (1_160_000_000, 1_160_000_000 + BLOCK),
     "random-v2": (2_140_000_000, 2_140_000_000 + BLOCK),
     "strong-v2": (2_150_000_000, 2_150_000_000 + BLOCK),
     "gusty-v2": (2_160_000_000, 2_160_000_000 + BLOCK),
+    "note-v2": (2_170_000_000, 2_170_000_000 + BLOCK),
     "sidewind-sweep": (2_130_000_000, 2_130_000_000 + BLOCK),
     "user": (3_000_000_000, 4_000_000_000),
 }

@@ -12,11 +12,17 @@ that seed.  Test sets and their validation sets (where the best constant gamma i
   sidewind +-25 m/s);
 * ``gusty-v2`` / ``validation-gusty-v2``: the winds of ``WingDeployGusty-v2`` (the default mean
   winds plus a 1-cosine gust and Dryden turbulence);
+* ``note-v2`` / ``validation-note-v2``: the winds of ``WingDeployNote-v2`` (the default
+  distribution's, on seeds of their own), to be run on that variant's aircraft: the
+  environment arguments ``Family.env_kwargs`` (``{"variant": "WingDeployNote"}``; with the
+  benchmark ``--env-kwargs '{"variant": "WingDeployNote"}'``);
 * ``sidewind-sweep`` (v1, 41): steady sidewind (0, s, 0), s = 0, 0.5, ..., 20 m/s; its
   validation set is ``validation-random-v2``.
 
 Each family's distribution is the registered variant's (:mod:`deploy_env.envs.variants`): one
-declaration.  The v1 sets (the narrower v1 default winds) are retired with their seed ranges.
+declaration.  A scenario pins the winds only: a variant's parameter changes are environment
+arguments of the run (:attr:`Family.env_kwargs`), which ``train.py --variant`` and the headroom
+tables pass.  The v1 sets (the narrower v1 default winds) are retired with their seed ranges.
 
 ``python -m agents.scenarios --write`` regenerates every JSON copy (one command, e.g. after a
 change of the wind sampling; bump the version in ``FAMILIES`` when the numbers change);
@@ -34,7 +40,11 @@ from pathlib import Path
 import numpy as np
 
 from agents.scenarios.seeds import seed_base, seeds
-from deploy_env.envs.variants import STRONG_WIND, VARIANTS  # noqa: F401  (STRONG_WIND re-exported)
+from deploy_env.envs.variants import (  # noqa: F401  (STRONG_WIND re-exported)
+    STRONG_WIND,
+    VARIANTS,
+    variant_kwargs,
+)
 from deploy_env.wind.distribution import WindDistribution
 
 FORMAT = "deploy-env-scenarios"
@@ -133,11 +143,19 @@ class Family:
     def text(self) -> str:
         return self.spec.text
 
+    @property
+    def env_kwargs(self) -> dict:
+        """The environment arguments of the variant's task besides its winds (which the
+        scenarios pin): ``{"variant": name}`` for a variant that changes parameters (the note's),
+        none for the others."""
+        return {k: v for k, v in variant_kwargs(self.spec).items() if k != "wind"}
+
 
 FAMILIES = {
     "random": Family("WingDeploy"),
     "strong": Family("WingDeployStrong"),
     "gusty": Family("WingDeployGusty"),
+    "note": Family("WingDeployNote"),
 }
 SWEEP_VERSION = 1
 

@@ -1,6 +1,6 @@
 """``train.py``'s command line: flags, their checks, ``--resume`` / ``--overwrite``, and main.
 
-    python train.py [--algo ppo] [--variant random|strong|gusty] [--timesteps N] [--seed S]
+    python train.py [--algo ppo] [--variant random|strong|gusty|note] [--timesteps N] [--seed S]
                     [--n-envs N] [--eval-episodes N] [--val-episodes N] [--out DIR]
                     [--resume | --overwrite]
                     [--hyperparams KEY:VALUE ...] [--extra-gammas 0,30,45,60,70,90,120]
@@ -10,7 +10,9 @@ With no arguments: PPO with ``agents/hyperparams/ppo.yml`` (its ``n_timesteps`` 
 against the best constant gamma chosen on the 200 validation scenarios
 (:mod:`agents.training.run`).  ``--variant`` trains on another registered variant's winds
 (unless the YAML's ``env_kwargs`` set ``wind``; the same hyperparameters) and validates and
-evaluates on its winds: ``validation-<variant>-v2``'s seeds, and the ``evaluation`` seeds.
+evaluates on its winds: ``validation-<variant>-v2``'s seeds, and the ``evaluation`` seeds;
+``--variant note`` also trains, validates and evaluates on that variant's aircraft (its
+parameter changes are environment arguments of all three: ``Family.env_kwargs``).
 The YAML's ``env_kwargs`` shape the training environments; their ``observation`` (the set the
 model reads) is also the validation's and the final comparison's, nothing else of them is.
 
@@ -174,7 +176,8 @@ def build_parser() -> argparse.ArgumentParser:
         choices=sorted(FAMILIES),
         default=None,
         help="the task variant trained, validated and evaluated on: random = WingDeploy-v2 "
-        "(default), strong = WingDeployStrong-v2, gusty = WingDeployGusty-v2",
+        "(default), strong = WingDeployStrong-v2, gusty = WingDeployGusty-v2, note = "
+        "WingDeployNote-v2 (the note's free-stream strip model)",
     )
     p.add_argument(
         "--timesteps",
@@ -448,7 +451,7 @@ def args_record(args: argparse.Namespace) -> dict:
 def make_config(args, hp) -> dict:
     config = {
         "env_id": FAMILIES[args.variant].spec.id,
-        "env_kwargs": eval_env_kwargs(hp),
+        "env_kwargs": eval_env_kwargs(hp, args.variant),
         "train_env_kwargs": train_env_kwargs(hp, args.variant),
         "args": args_record(args),
         "hyperparameters": hp,
@@ -512,7 +515,7 @@ def main(argv=None, on_validate=None) -> dict:
             if not args.no_final_eval:
                 t1 = time.perf_counter()
                 result["table"], result["best_constant"] = final_comparison(
-                    args, eval_env_kwargs(hp)
+                    args, eval_env_kwargs(hp, args.variant)
                 )
                 result["comparison_seconds"] = time.perf_counter() - t1
                 report(result, args)

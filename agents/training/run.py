@@ -75,11 +75,13 @@ def evaluation_scenarios(n: int, family: str = "random") -> list[dict]:
 
 
 def train_env_kwargs(hp: dict, family: str = "random") -> dict:
-    """The training environments' kwargs: the YAML's ``env_kwargs``; a variant other than the
-    default also trains on its own winds unless the YAML sets ``wind``."""
+    """The training environments' kwargs: the variant's parameter changes
+    (``FAMILIES[family].env_kwargs``, e.g. ``{"variant": "WingDeployNote"}``), then the YAML's
+    ``env_kwargs``; a variant other than the default also trains on its own winds unless the
+    YAML sets ``wind``."""
     import dataclasses
 
-    kw = dict(hp.get("env_kwargs") or {})
+    kw = {**FAMILIES[family].env_kwargs, **(hp.get("env_kwargs") or {})}
     if family != "random" and "wind" not in kw:
         kw["wind"] = dataclasses.asdict(FAMILIES[family].distribution())
     return kw
@@ -88,12 +90,14 @@ def train_env_kwargs(hp: dict, family: str = "random") -> dict:
 EVALUATED_KEYS = ("observation",)  # env_kwargs that define the policy's input, not the training
 
 
-def eval_env_kwargs(hp: dict) -> dict:
-    """The kwargs of the task a run is validated and compared on: of the YAML's ``env_kwargs``
-    only those in ``EVALUATED_KEYS`` (a model trained on the ``avionics`` set is scored on
-    it); the winds come from the scenarios, the reward and the rest are the task's own."""
+def eval_env_kwargs(hp: dict, family: str = "random") -> dict:
+    """The kwargs of the task a run is validated and compared on: the variant's parameter
+    changes (``FAMILIES[family].env_kwargs``: none but for the note's variant) and, of the
+    YAML's ``env_kwargs``, only those in ``EVALUATED_KEYS`` (a model trained on the
+    ``avionics`` set is scored on it); the winds come from the scenarios, the reward and the
+    rest are the task's own."""
     kw = hp.get("env_kwargs") or {}
-    return {k: kw[k] for k in EVALUATED_KEYS if k in kw}
+    return {**FAMILIES[family].env_kwargs, **{k: kw[k] for k in EVALUATED_KEYS if k in kw}}
 
 
 def seed_record(args) -> dict:
@@ -215,7 +219,7 @@ def train(args, hp, config: dict, on_validate=None) -> dict:
     import torch
 
     torch.set_num_threads(args.threads)
-    env_kwargs = eval_env_kwargs(hp)  # the task evaluated (the scenarios carry the winds)
+    env_kwargs = eval_env_kwargs(hp, args.variant)  # the task evaluated (scenarios: the winds)
     train_kwargs = train_env_kwargs(hp, args.variant)
     for s in (args.seed, args.seed + args.n_envs - 1):
         check_training_seed(s)

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from deploy_env import checks
+from deploy_env.envs.variants import Variant, find_variant
 from deploy_env.physics.params import AircraftParams
 from deploy_env.wind.distribution import WindDistribution, gust_spec, validate_wind_vector
 
@@ -72,6 +73,7 @@ ARGUMENTS = (
     "randomize",
     "params",
     "sensor_noise",
+    "variant",
 )
 OBSERVATIONS = ("sensors", "privileged", "avionics")
 SENSOR_NOISE_MAX = 10.0  # times the documented noise levels of the "avionics" set
@@ -166,36 +168,63 @@ def _stiffness(value) -> float:
         ) from None
 
 
-def _params(params, configuration, stiffness) -> AircraftParams:
-    """The aircraft: ``params`` (default ``AircraftParams()``) with ``configuration`` and
-    ``stiffness`` applied; when both ``params`` and one of them are given they must agree."""
-    if params is None:
-        configuration = "LD" if configuration is None else configuration
-        stiffness = "rigid" if stiffness is None else stiffness
-        checks.choice("configuration", configuration, ("LD", "UD"))
-        return AircraftParams(configuration=configuration, wing_stiffness=_stiffness(stiffness))
-    if not isinstance(params, AircraftParams):
-        raise ValueError(f"params must be an AircraftParams, got {params!r}")
+def _params(params, configuration, stiffness, variant: Variant) -> AircraftParams:
+    """The aircraft: the variant's (``AircraftParams()`` with its ``params``), changed by
+    ``params`` (a dict of fields; an ``AircraftParams`` is the whole aircraft instead) and by
+    the shorthands ``configuration`` and ``stiffness``; a shorthand must agree with a value
+    ``params`` gives for the same field."""
+    if isinstance(params, AircraftParams):
+        base, given = params, {}
+    elif params is None or isinstance(params, dict):
+        given = dict(params or {})
+        names = {f.name for f in dataclasses.fields(AircraftParams)}
+        unknown = sorted(map(repr, set(given) - names))
+        if unknown:
+            raise ValueError(
+                f"unknown AircraftParams field(s) [{', '.join(unknown)}] in params; known: "
+                f"{sorted(names)}"
+            )
+        base = None
+    else:
+        raise ValueError(
+            f"params must be an AircraftParams or a dict of its fields, got {params!r}"
+        )
     if configuration is not None:
         checks.choice("configuration", configuration, ("LD", "UD"))
-        if configuration != params.configuration:
+    k = None if stiffness is None else _stiffness(stiffness)
+    if base is not None:  # the whole aircraft: the shorthands may only repeat it
+        if configuration is not None and configuration != base.configuration:
             raise ValueError(
                 f"configuration={configuration!r} conflicts with params.configuration="
-                f"{params.configuration!r}; give the configuration in one place"
+                f"{base.configuration!r}; give the configuration in one place"
             )
-    if stiffness is not None:
-        k = _stiffness(stiffness)
-        if k != params.wing_stiffness:
+        if k is not None and k != base.wing_stiffness:
             raise ValueError(
                 f"stiffness={stiffness!r} conflicts with params.wing_stiffness="
-                f"{params.wing_stiffness!r}; give the stiffness in one place"
+                f"{base.wing_stiffness!r}; give the stiffness in one place"
             )
-    return params
+        return base
+    for name, field_name, value in (
+        ("configuration", "configuration", configuration),
+        ("stiffness", "wing_stiffness", k),
+    ):
+        if value is None:
+            continue
+        if field_name in given and given[field_name] != value:
+            raise ValueError(
+                f"{name}={value!r} conflicts with params[{field_name!r}]="
+                f"{given[field_name]!r}; give the {name} in one place"
+            )
+        given[field_name] = value
+    try:
+        return variant.aircraft(**given)
+    except TypeError as e:  # e.g. a field of the wrong type
+        raise ValueError(f"params: {e}") from None
 
 
-def _wind(wind) -> WindDistribution:
+def _wind(wind, variant: Variant) -> WindDistribution:
     if wind is None:
-        return WindDistribution()
+        return variant.wind
     if isinstance(wind, WindDistribution):
         return wind
     if isinstance(wind, dict):
@@ -271,16 +300,28 @@ def make_config(
     randomize=None,
     params=None,
     sensor_noise=True,
+    variant=None,
 ) -> TaskConfig:
     """Validate the environment arguments (errors name the argument and its allowed range).
 
-    ``configuration`` ("LD" default) and ``stiffness`` ("rigid" default) set the aircraft;
-    ``params`` gives the whole aircraft instead.  With ``params``, leave them out (or give the
-    values ``params`` has): a conflict is refused, never resolved in silence.
-    ``sensor_noise``: True (the documented levels), False (none) or a factor in [0, 10] on
-    them; it acts on ``observation="avionics"`` only.
+    ``variant`` (None: the default task; else the name or id of a registered variant,
+    :mod:`deploy_env.envs.variants`) sets the defaults: its winds unless ``wind`` is given, and
+    its aircraft (``AircraftParams()`` with the variant's ``params``).  The aircraft is then
+    changed, in this one place, by ``params`` and the shorthands:
+
+    * ``configuration`` ("LD" default) and ``stiffness`` ("rigid" default) set those two
+      fields of the variant's aircraft;
+    * ``params`` as a dict of ``AircraftParams`` fields sets those fields and keeps the
+      variant's others (the variant sets the defaults of the fields the user does not give);
+    * ``params`` as an ``AircraftParams`` is the whole aircraft: it replaces the variant's
+      changes whole.  With it, leave the shorthands out (or give the values it has).
+
+    A shorthand that conflicts with a value of ``params`` is refused, never resolved in
+    silence.  ``sensor_noise``: True (the documented levels), False (none) or a factor in
+    [0, 10] on them; it acts on ``observation="avionics"`` only.
     """
-    params = _params(params, configuration, stiffness)
+    spec = find_variant(variant)
+    params = _params(params, configuration, stiffness, spec)
     number = {
         name: checks.number(name, value, lo, hi, lo_open=lo_open, unit=unit)
         for name, value, (lo, hi, lo_open, unit) in (
@@ -299,7 +340,7 @@ def make_config(
         )
     return TaskConfig(
         params=params,
-        wind=_wind(wind),
+        wind=_wind(wind, spec),
         randomize=_randomize(randomize, params.rigid),
         observation=checks.choice("observation", observation, OBSERVATIONS),
         reward=_reward(reward_weights),

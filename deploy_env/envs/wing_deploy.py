@@ -165,7 +165,10 @@ class WingDeployEnv(gym.Env):
     stowed and at rest, transmission released until the first action.  The wind of the episode
     is drawn from ``wind`` (default: sidewind uniform in +-18 m/s, head/backwind in +-15 m/s;
     the registered variants ``WingDeployStrong-v2`` and ``WingDeployGusty-v2`` differ only in
-    it, see :mod:`deploy_env.envs.variants`);
+    it, ``WingDeployNote-v2``, the note's free-stream strip model, only in the aircraft: no
+    leeward cross-flow wake, ``crossflow_wake_velocity_ratio = 1``, registered as the argument
+    ``variant="WingDeployNote"``, under a user's ``params`` dict and shorthands; see
+    :mod:`deploy_env.envs.variants`);
     ``randomize`` adds launch speed, air density, spring preload and stiffness.
 
     ## Episode end
@@ -207,8 +210,9 @@ class WingDeployEnv(gym.Env):
     * v2: wider default winds (backwind +-15, sidewind +-18 m/s, from +-12 and +-15: under
       v1's a constant gamma was within 0.16 % of the per-scenario best, so the default task left
       a policy nothing to learn); the variants ``WingDeployStrong-v2`` (backwind +-18, sidewind
-      +-25 m/s) and ``WingDeployGusty-v2`` (gusts and turbulence) registered as ids.  The
-      dynamics are v1's.
+      +-25 m/s), ``WingDeployGusty-v2`` (gusts and turbulence) and ``WingDeployNote-v2`` (the
+      note's free-stream strip model: no leeward wake) registered as ids.  The dynamics are
+      v1's.
     * v1: the dynamics of the note's trade-off (docs/MODEL.md, docs/findings.md): the
       transmission is a slip clutch of finite torque (2.0 N m; ``slip_time`` and
       ``slip_energy`` in the final info; with it an engagement slips instead of jumping, so
