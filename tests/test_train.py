@@ -249,6 +249,38 @@ def test_variant_trains_validates_and_evaluates_on_its_winds(tmp_path, capsys, m
 
 
 @pytest.mark.slow
+def test_note_variant_trains_validates_and_compares_on_its_aircraft(tmp_path, capsys, monkeypatch):
+    """--variant note: the training envs, the validation and the final comparison all run on
+    the variant's aircraft (no leeward wake), its scenarios from validation-note-v2's seeds."""
+    from agents.training import run as run_mod
+    from deploy_env.envs.config import make_config
+
+    seen = {}
+    real_train_env, real_best = run_mod.make_train_env, run_mod.best_constant
+
+    def spy_train(n_envs, hp, env_kwargs, vecnorm_path=None):
+        seen["train"] = env_kwargs
+        return real_train_env(n_envs, hp, env_kwargs, vecnorm_path)
+
+    def spy_best(scenarios, env_kwargs=None, **kw):
+        seen["best"] = env_kwargs
+        return real_best(scenarios, env_kwargs, **kw)
+
+    monkeypatch.setattr(run_mod, "make_train_env", spy_train)
+    monkeypatch.setattr(run_mod, "best_constant", spy_best)
+    out = tmp_path / "note"
+    argv = ["--variant", "note", "--timesteps", "512", "--out", str(out), *FAST]
+    train_main([a for a in argv if a != "--no-final-eval"] + ["--eval-episodes", "2"])
+    note = {"variant": "WingDeployNote"}
+    cfg = json.loads((out / "config.json").read_text())
+    assert cfg["env_id"] == "deploy_env/WingDeployNote-v2" and cfg["env_kwargs"] == note
+    assert seen["best"] == note and seen["train"]["variant"] == "WingDeployNote"
+    assert make_config(**seen["train"]).params.crossflow_wake_velocity_ratio == 1.0
+    assert cfg["seeds"]["validation_scenarios"][0] == SEED_RANGES["validation-note-v2"][0]
+    assert "held-out evaluation on deploy_env/WingDeployNote-v2" in capsys.readouterr().out
+
+
+@pytest.mark.slow
 def test_yaml_observation_is_the_evaluated_one_and_the_reward_trains_only(tmp_path, capsys):
     """env_kwargs: the observation set (the model's input) also applies to the validation and
     the final comparison; a reward weight shapes the training only (the task scored stays the

@@ -28,6 +28,9 @@ aircraft's fields:
 * ``params`` as an ``AircraftParams`` is the whole aircraft: it replaces the variant's changes
   (give them in it, ``AircraftParams(crossflow_wake_velocity_ratio=1.0, ...)``, to keep them).
 
+The argument works on any id (``gym.make("deploy_env/WingDeploy-v2", variant="WingDeployNote")``
+is the note's task) and sets the variant's winds too, unless ``wind`` is given.
+
 The note's variant: the leeward cross-flow wake is what removes the interior maximum of the
 note's Fig. 4 from the full model (docs/findings.md); with it off, the slip clutch alone gives it
 (v* at 60-70 deg above full synchronization's), the best constant gamma is a partial
