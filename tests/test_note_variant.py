@@ -198,3 +198,25 @@ def test_fig4_interior_maximum_through_the_environment(env_kwargs):
         assert m["above_full_sync_m_s"] >= FIG4_MARGIN, f"{deadline} s: v* = {v}"
     # the uncoupled limit stays near the note's 13 m/s
     assert abs(fig4[SHORT_DEADLINE][0] - 13.0) <= 2.0
+
+
+def _gym_episode(gamma: float, sidewind: float) -> dict:
+    """One episode of ``gym.make(WingDeployNote-v2)`` under ``FixedGamma``: its final info."""
+    env = gym.make(NOTE.id)
+    policy = FixedGamma(gamma)
+    obs, _ = env.reset(seed=seed_base("user"), options={"wind": [0.0, sidewind, 0.0]})
+    done, start = False, True
+    while not done:
+        action, _ = policy.predict(obs, episode_start=np.array([start]))
+        obs, _, terminated, truncated, info = env.step(int(np.asarray(action).reshape(-1)[0]))
+        done, start = terminated or truncated, False
+    env.close()
+    return info
+
+
+def test_fig4_edge_through_gym_make():
+    """The single env made from the id agrees with the evaluation loop at the edge of v*(60):
+    17.5 m/s completes within 0.5 s, 17.75 m/s does not."""
+    ok, late = _gym_episode(60.0, 17.5), _gym_episode(60.0, 17.75)
+    assert ok["success"] and ok["completion_time"] <= SHORT_DEADLINE
+    assert not (late["success"] and late["completion_time"] <= SHORT_DEADLINE)
