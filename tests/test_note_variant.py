@@ -15,7 +15,14 @@ import pytest
 import deploy_env  # noqa: F401  (registers the ids)
 from agents.evaluation import evaluate
 from agents.policies.fixed_gamma import FixedGamma
-from agents.scenarios import SEED_RANGES, load_scenarios, range_of, seed_base, validation_set_for
+from agents.scenarios import (
+    SEED_RANGES,
+    env_kwargs_for,
+    load_scenarios,
+    range_of,
+    seed_base,
+    validation_set_for,
+)
 from agents.scenarios.sets import FAMILIES
 from agents.training.run import eval_env_kwargs, train_env_kwargs
 from deploy_env import AircraftParams
@@ -129,6 +136,8 @@ def test_note_scenario_sets_and_task_arguments():
     assert fam.env_kwargs == NOTE_KW
     assert all(FAMILIES[f].env_kwargs == {} for f in ("random", "strong", "gusty"))
     assert validation_set_for("note-v2") == "validation-note-v2"
+    assert env_kwargs_for("note-v2") == env_kwargs_for("validation-note-v2") == NOTE_KW
+    assert env_kwargs_for("random-v2") == env_kwargs_for("mine.csv") == {}
     for name in ("note-v2", "validation-note-v2"):
         sset = load_scenarios(name)
         assert len(sset) == 1000 and range_of(sset[0]["seed"]) == name

@@ -204,6 +204,17 @@ DEFAULT_VALIDATION = "validation-random-v2"
 wind distribution's."""
 
 
+def env_kwargs_for(name: str) -> dict:
+    """The environment arguments a shipped set is meant to run under: its variant's parameter
+    changes (``{"variant": "WingDeployNote"}`` for ``note-v2`` and ``validation-note-v2``),
+    none for the others and for a user's file."""
+    key = ALIASES.get(name, name)
+    for fam in FAMILIES:
+        if key in (family_set_name(fam), family_set_name(fam, True)):
+            return dict(FAMILIES[fam].env_kwargs)
+    return {}
+
+
 def validation_set_for(name: str) -> str:
     """The validation set paired with the test set ``name`` (the default one for others)."""
     return VALIDATION_FOR.get(ALIASES.get(name, name), DEFAULT_VALIDATION)
