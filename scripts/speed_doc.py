@@ -29,6 +29,15 @@ ENV_CASES = (
 )
 
 
+REFS = {  # the versions compared with, as the tables name them
+    "b0f80f7": "before the full model",
+    "bb31196": "the previous version",
+}
+TARGETS_AGAINST = (
+    "b0f80f7"  # the speed targets are stated against the version before the full model
+)
+
+
 def _load(name: str) -> dict | None:
     path = RESULTS / name
     return json.loads(path.read_text()) if path.is_file() else None
@@ -45,16 +54,17 @@ def env_section(ref: str) -> list[str]:
         return []
     now, old = doc["median_steps_per_s"]["now"], doc["median_steps_per_s"]["ref"]
     ids = doc["env_ids"]
+    name = REFS[ref]
     lines = [
-        f"### Environment throughput against {ref}",
+        f"### Environment throughput against {name}",
         "",
         f"`python scripts/bench_env.py --against {ref} --rounds {doc['rounds']} --seconds "
         f"{doc['seconds_per_case']:g} --sizes 16 --out results/speed/bench_env_vs_{ref}.json`: "
         f"{doc['rounds']} alternating rounds, one process per checkout and round, medians "
         f"(env-steps per wall-clock second, resets included; {_load_text(doc)}; this checkout "
-        f"`{ids['now']}`, {ref} `{ids['ref']}`).",
+        f"`{ids['now']}`, {name} `{ids['ref']}`).",
         "",
-        f"| case | this version | {ref} | ratio |",
+        f"| case | this version | {name} | ratio |",
         "|---|---:|---:|---:|",
     ]
     for key, label in ENV_CASES:
@@ -81,21 +91,24 @@ def physics_section(ref: str) -> list[str]:
     if doc is None:
         return []
     med = doc["median"]
+    name = REFS[ref]
     lines = [
-        f"### One deployment against {ref}",
+        f"### One deployment against {name}",
         "",
         f"`python scripts/bench_physics.py --against {ref} --rounds {doc['rounds']} --reps "
         f"{doc['reps']} --out results/speed/bench_physics_vs_{ref}.json`: `simulate` from launch "
         f"to both wings locked (LD, 13 m/s sidewind, one `advance` per 5 ms), CPU ms, medians of "
         f"{doc['rounds']} alternating rounds of {doc['reps']} ({_load_text(doc)}).",
         "",
-        f"| deployment | this version | {ref} | speed-up |",
+        f"| deployment | this version | {name} | speed-up |",
         "|---|---:|---:|---:|",
     ]
     for k in med["now"]:
         a, b = med["now"][k]["cpu_ms_median"], med["ref"][k]["cpu_ms_median"]
         lines.append(f"| {k.replace('_', ', ')} | {a:.3f} | {b:.3f} | {b / a:.2f}x |")
     lines += [""]
+    if ref != TARGETS_AGAINST:
+        return lines
     for k, t in doc["targets_cpu_ms"].items():
         lines.append(
             f"* {k.replace('_', ', ')} <= {t['target']:g} ms: {t['reached']:.3f} ms, {'met' if t['met'] else '**not met**'}"
@@ -111,7 +124,7 @@ def terms_section() -> list[str]:
     lines = [
         "### Where the time goes",
         "",
-        "`python scripts/bench_physics.py --quick --no-sweep --out "
+        "`python scripts/bench_physics.py --quick --out "
         "results/speed/bench_physics_terms.json`. One assembly of M and f (compiled, microseconds "
         f"per state over {t['n_states']} states of a deployment; each row one more term off):",
         "",
@@ -139,6 +152,7 @@ def terms_section() -> list[str]:
 
 def training_section() -> list[str]:
     rows = [(n, _load(f"profile_training_{n}.json")) for n in ("now", "bb31196")]
+    names = {"now": "this version", "bb31196": REFS["bb31196"]}
     rows = [(n, d) for n, d in rows if d is not None]
     if not rows:
         return []
@@ -156,7 +170,7 @@ def training_section() -> list[str]:
     ]
     for n, d in rows:
         lines.append(
-            f"| {n} | {d['train_s']:.0f} | {d['train_steps_per_s']:,.0f} | "
+            f"| {names[n]} | {d['train_s']:.0f} | {d['train_steps_per_s']:,.0f} | "
             f"{d['env_in_training_s']:.0f} | {100 * d['env_share_of_training']:.1f} % |"
         )
     return lines + [""]
@@ -175,9 +189,9 @@ def page() -> str:
     meta = _load("machine.json")
     if meta:
         lines += [f"Machine: {meta['description']}; measured {meta['date']}.", ""]
-    for ref in ("b0f80f7", "bb31196"):
+    for ref in REFS:
         lines += env_section(ref)
-    for ref in ("b0f80f7", "bb31196"):
+    for ref in REFS:
         lines += physics_section(ref)
     lines += terms_section()
     lines += training_section()

@@ -229,3 +229,18 @@ def test_fig4_edge_through_gym_make():
     ok, late = _gym_episode(60.0, 17.5), _gym_episode(60.0, 17.75)
     assert ok["success"] and ok["completion_time"] <= SHORT_DEADLINE
     assert not (late["success"] and late["completion_time"] <= SHORT_DEADLINE)
+
+
+def test_the_benchmark_runs_the_note_sets_on_the_note_model_by_default():
+    """``--scenarios note-v2`` without ``--env-kwargs`` plans on the variant's aircraft; an
+    explicit ``--env-kwargs`` replaces that; the default sets keep no arguments."""
+    from agents.benchmark import cli
+
+    def planned(*extra):
+        argv = ["--policies", "fixed:70", *extra, "--json", "/tmp/unused-note-plan.json"]
+        args = cli.build_parser().parse_args(argv)
+        return cli.plan(args).env_kwargs
+
+    assert planned("--scenarios", "note-v2") == {"variant": "WingDeployNote"}
+    assert planned("--scenarios", "note-v2", "--env-kwargs", "{}") == {}
+    assert planned("--scenarios", "random-v2") == {}

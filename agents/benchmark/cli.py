@@ -44,7 +44,13 @@ from agents.cliutil import (
 from agents.evaluation import scenario_options, summarize
 from agents.policies.fixed_gamma import gamma_grid
 from agents.policies.oracle import CONSTANT_STEP_DEG, TIE_BREAK, constant_choice
-from agents.scenarios import ScenarioSet, scenario_digest, scenario_set, validation_set_for
+from agents.scenarios import (
+    ScenarioSet,
+    env_kwargs_for,
+    scenario_digest,
+    scenario_set,
+    validation_set_for,
+)
 from deploy_env.files import OutputPathError, atomic_write
 from deploy_env.files import check_outputs as check_output_files
 
@@ -83,7 +89,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--validation-episodes", type=int, default=None, help="first N validation scenarios"
     )
     ap.add_argument("--oracle-step", type=float, default=1.0, help="oracle gamma grid (deg)")
-    ap.add_argument("--env-kwargs", default="{}", help="JSON dict of environment arguments")
+    ap.add_argument(
+        "--env-kwargs",
+        default=None,
+        help="JSON dict of environment arguments (default: those the --scenarios set is meant "
+        'to run under: {"variant": "WingDeployNote"} for note-v2, {} for the others and files)',
+    )
     ap.add_argument("--json", required=True, metavar="OUT.json")
     ap.add_argument("--csv", metavar="OUT.csv", help="per-policy summary table")
     ap.add_argument("--episodes-csv", metavar="OUT.csv", help="one row per episode")
@@ -219,7 +230,12 @@ def plan(args: argparse.Namespace) -> Plan:
     from deploy_env.envs.batch import make_config
 
     try:
-        env_kwargs = check_env_kwargs(_json_arg(args.env_kwargs), "--env-kwargs")
+        given = (
+            env_kwargs_for(args.scenarios)
+            if args.env_kwargs is None
+            else _json_arg(args.env_kwargs)
+        )
+        env_kwargs = check_env_kwargs(given, "--env-kwargs")
     except CLIError as e:
         raise BenchmarkError(str(e)) from None
     cfg = make_config(**env_kwargs)

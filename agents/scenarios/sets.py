@@ -14,8 +14,8 @@ that seed.  Test sets and their validation sets (where the best constant gamma i
   winds plus a 1-cosine gust and Dryden turbulence);
 * ``note-v2`` / ``validation-note-v2``: the winds of ``WingDeployNote-v2`` (the default
   distribution's, on seeds of their own), to be run on that variant's aircraft: the
-  environment arguments ``Family.env_kwargs`` (``{"variant": "WingDeployNote"}``; with the
-  benchmark ``--env-kwargs '{"variant": "WingDeployNote"}'``);
+  environment arguments ``Family.env_kwargs`` (``{"variant": "WingDeployNote"}``, which the
+  benchmark takes by default for them, :func:`env_kwargs_for`);
 * ``sidewind-sweep`` (v1, 41): steady sidewind (0, s, 0), s = 0, 0.5, ..., 20 m/s; its
   validation set is ``validation-random-v2``.
 

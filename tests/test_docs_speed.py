@@ -1,0 +1,29 @@
+"""docs/speed.md is the page scripts/speed_doc.py generates from the committed results."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _speed_doc():
+    spec = importlib.util.spec_from_file_location("speed_doc", ROOT / "scripts" / "speed_doc.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_speed_page_is_generated_from_the_committed_results():
+    doc = _speed_doc()
+    assert doc.RESULTS.is_dir() and any(doc.RESULTS.glob("*.json"))
+    assert doc.PAGE.read_text() == doc.page()
+
+
+def test_every_results_file_the_speed_page_names_exists():
+    text = (ROOT / "docs" / "speed.md").read_text()
+    named = {w.strip("`,.;:()") for w in text.split() if "results/speed/" in w}
+    assert named
+    for name in named:
+        assert (ROOT / name).is_file(), name
