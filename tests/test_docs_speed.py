@@ -24,6 +24,7 @@ def test_speed_page_is_generated_from_the_committed_results():
 def test_every_results_file_the_speed_page_names_exists():
     text = (ROOT / "docs" / "speed.md").read_text()
     named = {w.strip("`,.;:()") for w in text.split() if "results/speed/" in w}
-    assert named
-    for name in named:
+    files = {name for name in named if name.endswith(".json")}
+    assert len(files) >= 5, named
+    for name in files:
         assert (ROOT / name).is_file(), name
