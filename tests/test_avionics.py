@@ -436,7 +436,9 @@ def test_an_avionics_value_beyond_the_bound_ends_the_episode_unclipped_in_silenc
     s.reset(seed=0)
     s._batch.X[0, STATE.U] = 440.0
     _, _, term, _, info = s.step(0)
-    assert not term  # the sensors set does not see it
+    # the sensors set does not see the airspeed, but the physical validity check does: 440 m/s
+    # is beyond any speed this launch and wind can give (physics/validity.py)
+    assert term and info["failure"] == "state_out_of_range"
 
 
 def test_after_a_lock_while_engaged_the_sensor_reads_the_slip_then_the_holding_torque():

@@ -65,7 +65,9 @@ def _signal_when_busy(proc, sig, settle: float) -> tuple[int, str, set[int]]:
         time.sleep(settle)
         kids |= _descendants(proc.pid)
         proc.send_signal(sig)
-        rc = proc.wait(timeout=60)
+        # generous: on a fresh clone the workers compile (numba) on a loaded machine, and the
+        # command answers the signal between its calls (measured: 15 s warm, 92 s cold)
+        rc = proc.wait(timeout=300)
     finally:
         if proc.poll() is None:
             proc.kill()
