@@ -123,13 +123,17 @@ def test_signal_stops_the_distill_workers(tmp_path, sig, code):
     cache = tmp_path / "cache"
     cmd = [sys.executable, "-m", "agents.training.distill", "prepare", "--workers", "2"]
     cmd += ["--teachers", *map(str, teachers)]
-    # a small run first, so that the workers load compiled code instead of compiling it while
-    # the signal is sent (on a fresh clone under load the interrupted run otherwise finished
-    # undisturbed: exit 0; the cold start's signal handling is not what this test checks)
-    warm = [*cmd, "--cache", str(tmp_path / "warm"), "--n-plain", "8", "--n-corner", "8"]
-    subprocess.run(warm, cwd=ROOT, env=_env(), capture_output=True, check=True, timeout=900)
     cmd += ["--cache", str(cache), "--n-plain", "4000", "--n-corner", "4000"]
-    proc = subprocess.Popen(cmd, cwd=ROOT, env=_env(), stderr=subprocess.PIPE, text=True)
+    # started with the default SIGINT disposition, whatever this test process has (a Python
+    # started with SIGINT ignored, as background jobs are, never raises KeyboardInterrupt)
+    proc = subprocess.Popen(
+        cmd,
+        cwd=ROOT,
+        env=_env(),
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     rc, err, kids = _signal_when_busy(proc, sig, settle=3.0)
     assert rc == code, err
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
