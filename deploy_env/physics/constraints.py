@@ -265,12 +265,12 @@ def impose(x, t, P, W, mode, rigid, J, cache=None):
     """Project x's speeds onto the allowed set of ``mode`` (plastic impact); J = M (u+ - u-)."""
     if cache is None:
         cache = new_cache()
-    buf = np.empty(NU * NU + 4 * NU + 4)
+    buf = np.empty(NU * NU + 3 * NU + 4)
     A = buf[0 : NU * NU].reshape((NU, NU))
     y = buf[NU * NU : NU * NU + NU]
     Mu = buf[NU * NU + NU : NU * NU + 2 * NU]
     up = buf[NU * NU + 2 * NU : NU * NU + 3 * NU]
-    h = buf[NU * NU + 4 * NU :].reshape((2, 2))
+    h = buf[NU * NU + 3 * NU :].reshape((2, 2))
     M, _ = assembled(x, t, P, W, cache)
     nh = hinge_columns(mode, h)
     for i in range(NU):

@@ -205,22 +205,29 @@ def rk4_from_k1(x, t, h, P, W, mode, rigid, k1, out):
     return P[PARAM.TRANS_KINETIC] * s * h6 * rel
 
 
+@njit(cache=True, inline="always")
+def _angle_event(k, x, P, mode):
+    """The hinge-angle event functions (k < EV_LEAVE_STOP) of a free hinge: LOCK q_i - gamma0,
+    STOP -q_i - STOP_TOL; -1 for a hinge that is held.  No assembly needed."""
+    if k < EV_STOP:
+        if mode[k - EV_LOCK] == FREE:
+            return x[STATE.Q9 + k - EV_LOCK] - P[PARAM.GAMMA0]
+        return -1.0
+    i = k - EV_STOP
+    if mode[i] == FREE:
+        return -x[STATE.Q9 + i] - STOP_TOL
+    return -1.0
+
+
 @njit(cache=True)
 def event_function(k, x, t, P, W, mode, rigid, sched, cache=None):
     """Value of event function k at (x, t); an inactive event returns -1.  The clutch's and
     the stops' functions take M and f from the assembly ``cache`` of (x, t)."""
+    if k < EV_LEAVE_STOP:
+        return _angle_event(k, x, P, mode)
     if cache is None:
         cache = new_cache()
     gamma0 = P[PARAM.GAMMA0]
-    if k < EV_STOP:
-        if mode[k - EV_LOCK] == FREE:
-            return x[STATE.Q9 + k - EV_LOCK] - gamma0
-        return -1.0
-    if k < EV_LEAVE_STOP:
-        i = k - EV_STOP
-        if mode[i] == FREE:
-            return -x[STATE.Q9 + i] - STOP_TOL
-        return -1.0
     if k < EV_RELEASE:
         i = k - EV_LEAVE_STOP
         if mode[i] == STOP:
@@ -331,7 +338,7 @@ def _hidden_angle_crossing(k, x, xn, t, h, g0k, P, W, mode, rigid, sched, k1):
     # its larger end value by less than h (|r0| + |r1|) + h^2 |g''(0)| (a Taylor bound with a
     # factor of two on each term) plus TURN_MARGIN for the higher terms; then there is no
     # crossing, and the located maximum (9-17 partial steps) would show the same
-    g1k = event_function(k, xn, t + h, P, W, mode, rigid, sched, new_cache())
+    g1k = _angle_event(k, xn, P, mode)
     accel = k1[STATE.U + SPEED.U9 + wing]
     reach = h * (r0 - r1) + h * h * abs(accel) + TURN_MARGIN
     if max(g0k, g1k) + reach < 0.0:
@@ -339,7 +346,7 @@ def _hidden_angle_crossing(k, x, xn, t, h, g0k, P, W, mode, rigid, sched, k1):
     t_max = _locate(k, x, t, h, -r0, -r1, P, W, mode, rigid, sched, True, k1)
     y = np.empty(NX)
     rk4_from_k1(x, t, t_max, P, W, mode, rigid, k1, y)
-    g_max = event_function(k, y, t + t_max, P, W, mode, rigid, sched, new_cache())
+    g_max = _angle_event(k, y, P, mode)
     if g_max < 0.0:
         return -1.0
     return _locate(k, x, t, t_max, g0k, g_max, P, W, mode, rigid, sched, False, k1)
