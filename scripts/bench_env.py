@@ -348,18 +348,16 @@ def against_main(args) -> dict:
         runs = sbs.alternate(
             Path(__file__), {"now": ROOT, "ref": ref_tree}, child_args, args.rounds
         )
-    rate = {
-        side: sbs.medians(
-            [{k: v["steps_per_s"] for k, v in r.items() if isinstance(v, dict)} for r in rs]
-        )
-        for side, rs in runs.items()
-    }
-    cpu_rate = {
-        side: sbs.medians(
-            [{k: v["steps_per_cpu_s"] for k, v in r.items() if isinstance(v, dict)} for r in rs]
-        )
-        for side, rs in runs.items()
-    }
+
+    def median_of(field):  # {side: {case: median over rounds of that field}}
+        return {
+            side: sbs.medians(
+                [{k: v[field] for k, v in r.items() if isinstance(v, dict)} for r in rs]
+            )
+            for side, rs in runs.items()
+        }
+
+    rate, cpu_rate = median_of("steps_per_s"), median_of("steps_per_cpu_s")
     now, ref = rate["now"], rate["ref"]
     ratio = {k: now[k] / ref[k] for k in now if k in ref}
     single = ratio["single_raw_random"]
