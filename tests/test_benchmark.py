@@ -246,6 +246,22 @@ def test_process_pool_gives_the_serial_results(tmp_path):
     assert serial["results"] == pool["results"]
 
 
+def test_a_gz_json_is_the_same_document_compressed_and_is_read_back(tmp_path):
+    import gzip
+
+    from agents.benchmark.results_file import read_results
+
+    plain = _run(tmp_path, "--executor", "serial", name="plain")
+    out = tmp_path / "doc.json.gz"
+    assert benchmark.main([*POLICIES, *TINY, "--executor", "serial", "--json", str(out)]) == 0
+    doc = json.loads(gzip.decompress(out.read_bytes()))
+    assert doc["results"] == plain["results"]
+    assert read_results(out) == plain["results"]
+    (tmp_path / "bad.json.gz").write_bytes(b"not gzip")
+    with pytest.raises(ValueError, match="bad.json.gz: not a gzip-compressed benchmark --json"):
+        read_results(tmp_path / "bad.json.gz")
+
+
 @pytest.mark.slow
 def test_ray_gives_the_serial_results(tmp_path):
     pytest.importorskip("ray", reason="ray not installed (pip install 'deploy-env[ray]')")

@@ -178,3 +178,37 @@ def test_command_line_refuses_bad_input(capsys, tmp_path):
     with pytest.raises(SystemExit):
         distill.main(["student", "--teachers", str(tmp_path), "--cache", str(tmp_path)])
     assert "student needs --init" in capsys.readouterr().err
+
+
+def test_a_variants_teacher_records_run_under_its_aircraft_and_are_cached_apart(
+    tmp_path, monkeypatch
+):
+    """``--variant note``: the pool is recorded under the note's parameter changes, and its
+    records never stand in for the default environment's (nor the reverse)."""
+    import agents.policies.learned as learned
+
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "model.zip").write_bytes(b"the same model files")
+    calls = []
+
+    def fake_record(actor, scenarios, labeler=None, env_kwargs=None):
+        calls.append(env_kwargs)
+        n = len(scenarios)
+        return distill.Trajectories(
+            np.zeros((n, 13), np.float32), np.zeros(n, np.int8), np.arange(n + 1),
+            np.full(n, float(len(calls))), np.zeros(n, bool),
+        )  # fmt: skip
+
+    monkeypatch.setattr(distill, "record", fake_record)
+    monkeypatch.setattr(learned, "load_policy", lambda run: None)
+    pool = distill.pool_scenarios(3, 0, "note")
+    note = dict(distill.FAMILIES["note"].env_kwargs)
+    assert note == {"variant": "WingDeployNote"}
+    cache = tmp_path / "cache"
+    first = distill.teacher_trajectories(str(run), pool, cache)
+    on_note = distill.teacher_trajectories(str(run), pool, cache, note)
+    again = distill.teacher_trajectories(str(run), pool, cache, note)
+    assert calls == [None, note]  # the third came from the cache
+    assert len(list(cache.glob("*.npz"))) == 2
+    assert first.returns[0] == 1.0 and on_note.returns[0] == again.returns[0] == 2.0

@@ -95,7 +95,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="JSON dict of environment arguments (default: those the --scenarios set is meant "
         'to run under: {"variant": "WingDeployNote"} for note-v2, {} for the others and files)',
     )
-    ap.add_argument("--json", required=True, metavar="OUT.json")
+    ap.add_argument(
+        "--json",
+        required=True,
+        metavar="OUT.json",
+        help="the results (gzip-compressed: OUT.json.gz)",
+    )
     ap.add_argument("--csv", metavar="OUT.csv", help="per-policy summary table")
     ap.add_argument("--episodes-csv", metavar="OUT.csv", help="one row per episode")
     ap.add_argument("--markdown", metavar="OUT.md", help="results table")
@@ -443,6 +448,17 @@ def _versions() -> dict:
     return out
 
 
+def json_bytes(doc: dict, path) -> bytes:
+    """The ``--json`` document's bytes: gzip-compressed (reproducibly: no name, no time) when
+    ``path`` ends in ``.gz``."""
+    data = (json.dumps(doc, indent=1, allow_nan=False) + "\n").encode()
+    if str(path).endswith(".gz"):
+        import gzip
+
+        return gzip.compress(data, compresslevel=9, mtime=0)
+    return data
+
+
 def write_outputs(doc: dict, args: argparse.Namespace) -> list[str]:
     """Every output atomically (deploy_env.files); the JSON last: it marks a finished run."""
     results = doc["results"]
@@ -461,7 +477,7 @@ def write_outputs(doc: dict, args: argparse.Namespace) -> list[str]:
             "--readme",
             lambda: update_readme(Path(args.readme).read_text(), table, args.readme),
         ),
-        (args.json, "--json", lambda: json.dumps(doc, indent=1, allow_nan=False) + "\n"),
+        (args.json, "--json", lambda: json_bytes(doc, args.json)),
     ):
         if path:
             atomic_write(path, text(), what)

@@ -13,6 +13,7 @@ The document is ``{"results": {...}, "meta": {...}}`` (:mod:`agents.benchmark.cl
 
 from __future__ import annotations
 
+import gzip
 import json
 import math
 from pathlib import Path
@@ -155,11 +156,15 @@ def check_results(res, where: str = "results", needs=SECTIONS) -> dict:
 
 
 def read_results(path, needs=SECTIONS) -> dict:
-    """The ``results`` of a benchmark run's ``--json``, checked (:func:`check_results`);
-    ValueError naming the file (and the field) if it is none."""
+    """The ``results`` of a benchmark run's ``--json`` (gzip-compressed if its name ends in
+    ``.gz``), checked (:func:`check_results`); ValueError naming the file (and the field) if it
+    is none."""
     p = Path(path)
     try:
-        doc = json.loads(p.read_bytes())
+        raw = p.read_bytes()
+        doc = json.loads(gzip.decompress(raw) if p.name.endswith(".gz") else raw)
+    except (gzip.BadGzipFile, EOFError) as e:
+        raise ValueError(f"{p}: not a gzip-compressed benchmark --json ({e})") from None
     except OSError as e:
         raise ValueError(f"{p}: cannot be read: {e.strerror or e}") from None
     except (UnicodeDecodeError, json.JSONDecodeError) as e:

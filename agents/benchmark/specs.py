@@ -12,7 +12,8 @@ description plus scenarios into episode records (``run``, in any process).  Kind
   one JSON file per training seed, a glob allowed);
 * ``ALGO:RUN_DIR[,RUN_DIR...]`` (ALGO in :data:`agents.policies.learned.ALGOS`, or
   ``learned``: the algorithm of each run's config.json), RUN_DIR a glob allowed: one training
-  seed per run directory.
+  seed per run directory; ``pretrained:NAME`` (a glob allowed) for the policies shipped with
+  the package (:mod:`agents.pretrained`), e.g. ``ppo:pretrained:ppo/seed*``.
 """
 
 from __future__ import annotations
@@ -204,7 +205,14 @@ class Oracle(PolicyKind):
 def _expand_runs(label: str, text: str) -> tuple[str, ...]:
     runs: list[str] = []
     for pattern in (p for p in text.split(",") if p):
-        if glob.has_magic(pattern):
+        if pattern.startswith("pretrained:"):
+            from agents import pretrained
+
+            try:
+                runs += [str(d) for d in pretrained.resolve(pattern)]
+            except FileNotFoundError as e:
+                raise BenchmarkError(f"policy {label!r}: {e}") from None
+        elif glob.has_magic(pattern):
             matches = sorted(glob.glob(pattern))
             if not matches:
                 raise BenchmarkError(f"policy {label!r}: no run directory matches {pattern!r}")

@@ -221,8 +221,13 @@ def load_policy(
 ) -> LearnedPolicy:
     """The policy saved in ``run_dir`` (``model.zip``, ``vecnormalize.pkl`` if present,
     ``config.json`` naming the algorithm; ``algo`` overrides it).  ``run_dir`` may also be
-    the path of a model ``.zip``, whose directory holds the rest.  With ``env_kwargs`` the
+    the path of a model ``.zip``, whose directory holds the rest, or ``"pretrained:NAME"``, a
+    policy shipped with the package (:mod:`agents.pretrained`).  With ``env_kwargs`` the
     model's observation space is checked against that environment's."""
+    from agents import pretrained
+
+    if pretrained.is_pretrained(run_dir):
+        run_dir = pretrained.path(run_dir)
     p = Path(run_dir)
     if p.suffix == ".zip":
         model_path, d = p, p.parent

@@ -146,18 +146,24 @@ def _file_digest(run: Path) -> str:
     return h.hexdigest()
 
 
-def teacher_trajectories(run: str, scenarios, cache: Path | None) -> Trajectories:
-    """A teacher's trajectories on the pool, from ``cache`` if it holds them for these model
-    files and scenarios (else recorded and stored there)."""
+def teacher_trajectories(
+    run: str, scenarios, cache: Path | None, env_kwargs: dict | None = None
+) -> Trajectories:
+    """A teacher's trajectories on the pool (under ``env_kwargs``: a variant's parameter
+    changes), from ``cache`` if it holds them for these model files, scenarios and environment
+    (else recorded and stored there)."""
     from agents.policies.learned import load_policy
 
     path = None
     if cache is not None:
-        key = hashlib.sha256((_file_digest(Path(run)) + scenario_digest(scenarios)).encode())
+        text = _file_digest(Path(run)) + scenario_digest(scenarios)
+        if env_kwargs:  # the default environment keeps the keys it always had
+            text += json.dumps(env_kwargs, sort_keys=True)
+        key = hashlib.sha256(text.encode())
         path = Path(cache) / f"{key.hexdigest()[:24]}.npz"
         if path.is_file():
             return Trajectories.load(path)
-    traj = record(load_policy(run), scenarios)
+    traj = record(load_policy(run), scenarios, env_kwargs=env_kwargs)
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
         traj.save(path)
@@ -253,10 +259,12 @@ def distill(
     patch_weight: float = 5.0,
     dagger_rounds: int = 1,
     seed: int = 0,
+    env_kwargs: dict | None = None,
     log=print,
 ) -> dict:
-    """Distil ``teachers`` on ``scenarios`` into a student started from ``init`` (one of the
-    teachers); the student is written to ``out``; returns the run's record."""
+    """Distil ``teachers`` on ``scenarios`` (run under ``env_kwargs``, a variant's parameter
+    changes) into a student started from ``init`` (one of the teachers); the student is
+    written to ``out``; returns the run's record."""
     import torch
 
     from agents.policies.learned import load_policy
@@ -270,7 +278,7 @@ def distill(
     if not scenarios:
         raise ValueError("scenarios: the pool is empty (n_plain + n_corner must be >= 1)")
     torch.manual_seed(int(seed))
-    trajs = [teacher_trajectories(t, scenarios, cache) for t in teachers]
+    trajs = [teacher_trajectories(t, scenarios, cache, env_kwargs) for t in teachers]
     i0 = teachers.index(init)
     returns = np.array([t.returns for t in trajs])
     success = np.array([t.success for t in trajs])
@@ -280,6 +288,7 @@ def distill(
         "teachers": teachers,
         "init": init,
         "pool": len(scenarios),
+        "env_kwargs": dict(env_kwargs or {}),
         "init_success": float(success[i0].mean()),
         "union_success": float(success.any(axis=0).mean()),
         "patched": int((teacher != i0).sum()),
@@ -302,7 +311,7 @@ def distill(
     student = None
     for r in range(dagger_rounds + 1):
         if r > 0:  # DAgger: the student's own observations, labelled by the assigned teachers
-            own = record(student, scenarios, labeler)
+            own = record(student, scenarios, labeler, env_kwargs=env_kwargs)
             pm = np.repeat(teacher != i0, np.diff(own.offsets))
             obs = np.concatenate([obs, own.obs])
             act = np.concatenate([act, own.act.astype(np.int64)])
@@ -395,8 +404,8 @@ def _prepare_one(args):
     import torch
 
     torch.set_num_threads(1)
-    run, scenarios, cache, n_plain = args
-    done = teacher_trajectories(run, scenarios, cache).success
+    run, scenarios, cache, n_plain, env_kwargs = args
+    done = teacher_trajectories(run, scenarios, cache, env_kwargs).success
     return run, done[:n_plain].sum(), n_plain, done[n_plain:].sum(), len(done) - n_plain
 
 
@@ -420,6 +429,12 @@ def main(argv=None) -> None:
     )
     p.add_argument("--teachers", nargs="+", required=True, help="run directories or patterns")
     p.add_argument("--cache", type=Path, required=True, help="directory of the teachers' records")
+    p.add_argument(
+        "--variant",
+        choices=sorted(FAMILIES),
+        default="random",
+        help="the task of the teachers: its winds for the pool's plain part, its aircraft (random)",
+    )
     p.add_argument("--n-plain", type=int, default=3000)
     p.add_argument("--n-corner", type=int, default=3000)
     p.add_argument("--workers", type=int, default=1, help="prepare: processes")
@@ -435,11 +450,12 @@ def main(argv=None) -> None:
     try:
         with sigterm_as_interrupt():
             teachers = _expand(args.teachers)
-            scenarios = pool_scenarios(args.n_plain, args.n_corner)
+            scenarios = pool_scenarios(args.n_plain, args.n_corner, args.variant)
+            env_kwargs = dict(FAMILIES[args.variant].env_kwargs) or None
             workers = checks.integer("--workers", args.workers, 1, 64)
             check_paths(args.command, teachers, args.cache, args.init, args.out)
             if args.command == "prepare":
-                jobs = [(t, scenarios, args.cache, args.n_plain) for t in teachers]
+                jobs = [(t, scenarios, args.cache, args.n_plain, env_kwargs) for t in teachers]
                 with process_pool(min(workers, len(jobs))) as ex:
                     for run, a, n, b, m in ex.map(_prepare_one, jobs):
                         print(f"{run}: completes {a} of the {n} plain and {b} of the {m} corner")
@@ -467,6 +483,7 @@ def main(argv=None) -> None:
                 patch_weight=args.patch_weight,
                 dagger_rounds=args.dagger_rounds,
                 seed=args.seed,
+                env_kwargs=env_kwargs,
             )
             print(f"{args.out}: {rec['rounds'][-1]['pairs']} pairs; the student as ppo:{args.out}")
     except KeyboardInterrupt as e:
