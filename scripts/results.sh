@@ -25,14 +25,15 @@ for v in random note; do
     fi
 done
 
-# 3. the headroom tables (best constant on 1000 validation scenarios, oracle, planner), two at once
-headroom() {
+# 3. the headroom tables (best constant on 1000 validation scenarios, oracle; the planner on the
+#    first 60 test scenarios of the variants with ten seeds), two at once
+headroom() {  # VARIANT PLAN_EPISODES
     [ -e results/headroom/$1.json ] || $py -m agents.benchmark.headroom --variants $1 \
-        --episodes 1000 --validation-episodes 1000 --plan-episodes 60 --plan-every 4 \
+        --episodes 1000 --validation-episodes 1000 --plan-episodes $2 --plan-every 4 \
         --json results/headroom/$1.json
 }
-headroom random & headroom note & wait
-headroom strong & headroom gusty & wait
+headroom random 60 & headroom note 60 & wait
+headroom strong 0 & headroom gusty 0 & wait
 
 # 4. the benchmark of every variant: 1000 test scenarios, the constant chosen on 1000
 bench() {  # VARIANT SET POLICIES...
@@ -48,5 +49,8 @@ bench note note-v2 "ppo:$runs/note/ppo/seed*/best" "ppo:$runs/note/ppo/seed*" \
 bench strong strong-v2 "ppo:$runs/random/ppo/seed*/best" "ppo:$runs/strong/ppo/seed0/best"
 bench gusty gusty-v2 "ppo:$runs/random/ppo/seed*/best" "ppo:$runs/gusty/ppo/seed0/best"
 
-# 5. the training records (configs, results, validation histories; no models) and the documents
+# 5. the shipped policies (agents/pretrained/) and their cards
+[ -e agents/pretrained/ppo/seed0/card.json ] || $py scripts/make_pretrained.py
+
+# 6. the training records (configs, results, validation histories; no models) and the documents
 $py scripts/results_doc.py --copy-runs $runs --figures

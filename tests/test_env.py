@@ -938,13 +938,18 @@ def test_observation_table_gives_indices_names_and_sizes():
     )
 
 
-def test_readme_observation_table_is_the_generated_one():
-    """The README's observation table is the generated one."""
+def test_readme_and_environment_page_observation_tables_are_the_generated_ones():
+    """The README's observation table (the sensors rows) and docs/environment.md's (every set
+    and the noise sources) are the generated ones."""
     from deploy_env.envs.observation import observation_markdown
 
-    text = (ROOT / "README.md").read_text()
-    m = re.search(
-        r"<!-- observation-table:start -->\n(.*?)\n<!-- observation-table:end -->", text, re.S
-    )
-    assert m is not None, "README.md has no generated observation table between its markers"
-    assert m.group(1) == observation_markdown()
+    for path, table in (
+        ("README.md", observation_markdown(("sensors",), noise_table=False)),
+        ("docs/environment.md", observation_markdown()),
+    ):
+        text = (ROOT / path).read_text()
+        m = re.search(
+            r"<!-- observation-table:start -->\n(.*?)\n<!-- observation-table:end -->", text, re.S
+        )
+        assert m is not None, f"{path} has no generated observation table between its markers"
+        assert m.group(1) == table, path

@@ -234,12 +234,14 @@ def observation_set_of_size(n) -> str:
     return sizes[int(n)]
 
 
-def observation_markdown() -> str:
-    """The observation table (every set; idx is the index in the set the row belongs to, after
-    the "sensors" rows) and the avionics noise table, as markdown.
+def observation_markdown(sets=None, noise_table: bool = True) -> str:
+    """The observation table (the rows of ``sets``, default every set; idx is the index in the
+    set the row belongs to, after the "sensors" rows) and, with ``noise_table``, the avionics
+    noise table, as markdown.
 
     ``unit`` is the unit of the quantity (and of its scale): the observation is a pure number.
     """
+    sets = tuple(OBSERVATION_SETS) if sets is None else tuple(sets)
     noise = {r[0]: r for r in NOISE_ROWS}
     lines = [
         "| idx | name | value | unit | set | noise sigma (avionics) | meaning |",
@@ -247,6 +249,8 @@ def observation_markdown() -> str:
     ]
     listed = set()
     for set_name, rows in OBSERVATION_SETS.items():
+        if set_name not in sets:
+            continue
         for i, row in enumerate(rows):
             if row[0] in listed:
                 continue
@@ -256,6 +260,8 @@ def observation_markdown() -> str:
                 f"| {i} | `{row[0]}` | {_value_text(row)} | {row[2]} | {set_name} | {sigma} "
                 f"| {row[4]} |"
             )
+    if not noise_table:
+        return "\n".join(lines)
     lines += ["", "| noisy row | sigma at control_dt = 5 ms | with control_dt | source |"]
     lines.append("|---|---|---|---|")
     units = {r[0]: r[2] for r in _AVIONICS_ALL}

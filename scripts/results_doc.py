@@ -1,0 +1,407 @@
+"""Write ``docs/results.md`` and the README's headline tables from the files under ``results/``.
+
+Every number of the page comes from a committed file: ``results/benchmark/<set>.json.gz`` (the
+benchmark's ``--json``), ``results/headroom/<variant>.json`` (the headroom command's) and
+``results/runs/<variant>/<algo>/seed<k>/`` (each training run's ``config.json`` and
+``results.json``, copied from the sweep with ``--copy-runs``). ``scripts/results.sh`` writes them
+all; ``tests/test_docs_results.py`` checks that the page and the README's block are the ones
+this script generates from them.
+
+    python scripts/results_doc.py [--copy-runs runs/sweep] [--figures] [--check]
+
+``--figures`` also draws the learning curves (``docs/figures/learning_<variant>.png``;
+matplotlib).
+"""
+
+from __future__ import annotations
+
+import argparse
+import gzip
+import json
+import shutil
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))  # run as a file: the checkout's packages
+
+from agents.benchmark.compare import paired_comparison  # noqa: E402
+from agents.benchmark.report import markdown_table  # noqa: E402
+from agents.scenarios.seeds import SEED_RANGES  # noqa: E402
+from deploy_env.files import atomic_write  # noqa: E402
+
+RESULTS = ROOT / "results"
+PAGE = ROOT / "docs" / "results.md"
+README = ROOT / "README.md"
+FIGURES = ROOT / "docs" / "figures"
+START, END = "<!-- headline:start -->", "<!-- headline:end -->"
+
+SECTIONS = (
+    # (variant, env id, test set, trained on it with ten seeds)
+    ("random", "WingDeploy-v2", "random-v2"),
+    ("note", "WingDeployNote-v2", "note-v2"),
+    ("strong", "WingDeployStrong-v2", "strong-v2"),
+    ("gusty", "WingDeployGusty-v2", "gusty-v2"),
+)
+ENV_IDS = {v: env for v, env, _ in SECTIONS}
+
+
+# ------------------------------------------------------------------------------ inputs
+def benchmark(test_set: str) -> dict | None:
+    p = RESULTS / "benchmark" / f"{test_set}.json.gz"
+    return json.loads(gzip.decompress(p.read_bytes())) if p.is_file() else None
+
+
+def headroom(variant: str) -> dict | None:
+    p = RESULTS / "headroom" / f"{variant}.json"
+    return json.loads(p.read_text()) if p.is_file() else None
+
+
+def runs(variant: str, algo: str = "ppo") -> list[dict]:
+    """The training records of ``variant``'s runs (seed order)."""
+    out = []
+    root = RESULTS / "runs" / variant / algo
+    for d in sorted(root.glob("seed*"), key=lambda p: int(p.name[4:])):
+        res = json.loads((d / "results.json").read_text())
+        cfg = json.loads((d / "config.json").read_text())
+        out.append({"seed": int(d.name[4:]), "results": res, "config": cfg, "dir": d})
+    return out
+
+
+def copy_runs(sweep: Path) -> int:
+    """results/runs/<variant>/<algo>/seed<k>/{config,results}.json from a sweep directory."""
+    n = 0
+    for res in sorted(sweep.glob("*/*/seed*/results.json")):
+        d = res.parent
+        dest = RESULTS / "runs" / d.relative_to(sweep)
+        dest.mkdir(parents=True, exist_ok=True)
+        for name in ("config.json", "results.json"):
+            shutil.copyfile(d / name, dest / name)
+        n += 1
+    return n
+
+
+# ------------------------------------------------------------------------------ labels
+def describe(label: str) -> str:
+    """A policy label of the benchmark in words."""
+    if label == "best-constant":
+        return "best constant"
+    if label.startswith("oracle"):
+        return "open-loop oracle (1-deg grid, knows the scenario)"
+    path = label.split(":", 1)[1]
+    trained = next((v for v in ENV_IDS if f"/{v}/" in path), "random")
+    where = f" (trained on `{ENV_IDS[trained]}`)"
+    if "distill" in path:
+        return "distilled student of the ten seeds" + where
+    if path.endswith("/best"):
+        return "PPO, best checkpoints" + where
+    return "PPO, final models" + where
+
+
+def _ci(value, ci, digits=3, sign=False) -> str:
+    f = f"{{:{'+' if sign else ''}.{digits}f}}"
+    return f"{f.format(value)} [{f.format(ci[0])}, {f.format(ci[1])}]"
+
+
+def _success(p: dict) -> str:
+    seeds = p.get("over_seeds")
+    if seeds:
+        return _ci(seeds["success_mean"]["value"], seeds["success_mean"]["ci"]) + "*"
+    return _ci(p["success_rate"]["value"], p["success_rate"]["ci"])
+
+
+def _return(p: dict) -> str:
+    seeds = p.get("over_seeds")
+    if seeds:
+        return f"{seeds['return_mean']['value']:.3f}*"
+    return f"{p['metrics']['return']['mean']:.3f}"
+
+
+# ------------------------------------------------------------------------------ tables
+def union_success(res: dict) -> tuple[int, int]:
+    """How many test scenarios at least one run of some policy completes, of how many."""
+    done = None
+    for runs_ in res["episodes"].values():
+        for run in runs_:
+            s = np.array([bool(r["success"]) for r in run])
+            done = s if done is None else done | s
+    return int(done.sum()), int(done.size)
+
+
+def headline(variant: str) -> list[str]:
+    """The headline table of one variant: every policy of its benchmark, the planner's row
+    from its headroom, the ceiling's lower bound."""
+    doc = benchmark(dict((v, t) for v, _, t in SECTIONS)[variant])
+    if doc is None:
+        return []
+    res = doc["results"]
+    lines = [
+        "| policy | runs | success [95 % CI] | return | Δ return vs best constant [95 % CI] | "
+        "verdict | Δ success [95 % CI] |",
+        "|---|---:|---|---|---|---|---|",
+    ]
+    for p in res["policies"]:
+        name = describe(p["label"])
+        if p["kind"] == "best-constant":
+            name += f" ({p['gamma_deg']:g} deg, chosen on {res['reference']['chosen_on']['count']} validation scenarios)"
+        pa = p.get("paired")
+        if pa:
+            d, s = pa["return_difference"], pa["success_difference"]
+            delta = _ci(d["value"], d["ci"], 4, sign=True)
+            verdict = pa["verdict"]
+            sdelta = _ci(s["value"], s["ci"], 4, sign=True)
+        else:
+            delta, verdict, sdelta = "-", "reference", "-"
+        runs_ = len(p.get("runs", [])) or 1
+        lines.append(
+            f"| {name} | {runs_} | {_success(p)} | {_return(p)} | {delta} | {verdict} | {sdelta} |"
+        )
+    hr = headroom(variant)
+    if hr and hr["variants"][0]["planner_rows"]:
+        rows = hr["variants"][0]["planner_rows"]
+        c, pl = rows[0], rows[-1]
+        lo, hi = pl["success_ci"]
+        dlo, dhi = pl["delta_ci"]
+        lines.append(
+            f"| clairvoyant planner (knows the wind; first {pl['episodes']} scenarios, where the "
+            f"best constant completes {c['success_rate']:.3f}) | 1 | {pl['success_rate']:.3f} "
+            f"[{lo:.3f}, {hi:.3f}] | {pl['mean_return']:.3f} | {pl['delta_return']:+.4f} "
+            f"[{dlo:+.4f}, {dhi:+.4f}] | {pl['verdict']} | - |"
+        )
+    n, m = union_success(res)
+    lines.append(
+        f"| ceiling's lower bound: completed by at least one run above | - | {n / m:.3f} | - | - "
+        "| - | - |"
+    )
+    return lines
+
+
+def paired_lines(variant: str) -> list[str]:
+    """The paired verdicts a reader asks next: the learned rows against the oracle, the
+    student against the PPO seeds."""
+    doc = benchmark(dict((v, t) for v, _, t in SECTIONS)[variant])
+    if doc is None:
+        return []
+    eps = doc["results"]["episodes"]
+    labels = [p["label"] for p in doc["results"]["policies"]]
+    learned = [x for x in labels if x.startswith("ppo:")]
+    out = []
+
+    def line(first, second):
+        r = paired_comparison(eps, first, second, reps=2000, seed=0)
+        (d, dci, v), (s, sci, sv) = r["return"], r["success"]
+        out.append(
+            f"* {describe(first)} minus {describe(second)}: return {_ci(d, dci, 4, True)} "
+            f"({v}), success {_ci(s, sci, 4, True)} ({sv})."
+        )
+
+    if "oracle" in labels:
+        for x in learned:
+            line(x, "oracle")
+    best = [x for x in learned if x.endswith("/best") and f"/{variant}/" in x]
+    for x in learned:
+        if "distill" in x and best:
+            line(x, best[0])
+    return out
+
+
+def runs_table(variant: str) -> list[str]:
+    rr = runs(variant)
+    if not rr:
+        return []
+    lines = [
+        "| seed | timesteps | best checkpoint (step) | its validation return | validation "
+        "success | training CPU s | run CPU s |",
+        "|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for r in rr:
+        res = r["results"]
+        best = max(res["validation_history"], key=lambda e: e["mean_return"])
+        lines.append(
+            f"| {r['seed']} | {res['num_timesteps']:,} | {res['best_step']:,} | "
+            f"{res['best_val_return']:.3f} | {best['success_rate']:.3f} | "
+            f"{res['train_cpu_seconds']:.0f} | {res['total_cpu_seconds']:.0f} |"
+        )
+    cpu = sum(r["results"]["total_cpu_seconds"] for r in rr)
+    lines += ["", f"{len(rr)} runs, {cpu / 3600:.2f} CPU-hours in all."]
+    return lines
+
+
+def learning_curves(variant: str) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """Validation success against environment steps: steps, mean, 95 % bootstrap interval
+    over the seeds (2000 resamples, seed 0)."""
+    rr = runs(variant)
+    if len(rr) < 2:
+        return None
+    steps = np.array([e["step"] for e in rr[0]["results"]["validation_history"]])
+    curves = np.array([[e["success_rate"] for e in r["results"]["validation_history"]] for r in rr])
+    rng = np.random.default_rng(0)
+    idx = rng.integers(0, len(rr), size=(2000, len(rr)))
+    boot = curves[idx].mean(axis=1)
+    return steps, curves.mean(axis=0), np.percentile(boot, [2.5, 97.5], axis=0)
+
+
+def draw_figures() -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    written = []
+    for variant, env_id, _ in SECTIONS:
+        lc = learning_curves(variant)
+        if lc is None:
+            continue
+        steps, mean, (lo, hi) = lc
+        fig, ax = plt.subplots(figsize=(6, 3.5), dpi=100)
+        ax.plot(steps, mean, color="C0", label="PPO, mean over seeds")
+        ax.fill_between(steps, lo, hi, color="C0", alpha=0.25, label="95 % bootstrap interval")
+        ax.set_xlabel("environment steps")
+        ax.set_ylabel("validation success rate")
+        ax.set_title(f"{env_id}: {len(runs(variant))} training seeds")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="lower right")
+        fig.tight_layout()
+        FIGURES.mkdir(parents=True, exist_ok=True)
+        path = FIGURES / f"learning_{variant}.png"
+        fig.savefig(path, metadata={"Software": None})
+        plt.close(fig)
+        written.append(path)
+    return written
+
+
+# ------------------------------------------------------------------------------ documents
+def seeds_table() -> list[str]:
+    lines = ["| range | seeds |", "|---|---|"]
+    for name, (lo, hi) in SEED_RANGES.items():
+        lines.append(f"| {name} | [{lo:.4g}, {hi:.4g}) |")
+    return lines
+
+
+def readme_block() -> str:
+    lines = [START, ""]
+    for variant, env_id, test_set in SECTIONS:
+        rows = headline(variant)
+        if not rows:
+            continue
+        lines += [f"`{env_id}`, the first 1000 scenarios of `{test_set}`:", "", *rows, ""]
+    lines += [
+        "(`*`: over the training seeds, stratified bootstrap over seeds and scenarios. A learned "
+        "policy *wins* only where the paired interval of its per-scenario return difference "
+        "against the best constant lies above 0.) Every table, the commands, the training runs "
+        "and the learning curves: [docs/results.md](docs/results.md).",
+        "",
+        END,
+    ]
+    return "\n".join(lines)
+
+
+def page() -> str:
+    out = [
+        "# Results",
+        "",
+        "Generated by `python scripts/results_doc.py` from the files under `results/`; "
+        "`scripts/results.sh` regenerates those files from nothing (the training sweep, the "
+        "distillation, the benchmark of each variant, the headroom tables), two jobs at a time. "
+        "A learned policy *wins* only where the paired 95 % interval of its per-scenario "
+        "return difference against the best constant lies above 0; the best constant is the "
+        "best mean return of the 1-deg grid 0..120 deg on the variant's validation scenarios "
+        "(ties: the smaller gamma). Training, validation and test scenarios never share seeds "
+        "(`agents/scenarios/seeds.py`):",
+        "",
+        *seeds_table(),
+        "",
+        "Torch's CPU kernels differ across processors, so the same command trains a different "
+        "policy on another machine; compare distributions over seeds, not single runs.",
+        "",
+    ]
+    for variant, env_id, test_set in SECTIONS:
+        doc = benchmark(test_set)
+        hr = headroom(variant)
+        rr = runs(variant)
+        if doc is None and hr is None and not rr:
+            continue
+        out += [f"## `{env_id}`", ""]
+        if doc is not None:
+            meta = doc["meta"]
+            out += [
+                "### Headline",
+                "",
+                *headline(variant),
+                "",
+                *paired_lines(variant),
+                "",
+                "### The benchmark",
+                "",
+                f"`python -m agents.benchmark {' '.join(_quote(a) for a in meta['argv'][1:])}` "
+                f"({meta['elapsed_s'] / 60:.1f} min on {meta['workers']} workers; "
+                f"{meta['unit_seconds'] / 3600:.2f} CPU-hours of episodes):",
+                "",
+                markdown_table(doc["results"]),
+            ]
+        if hr is not None:
+            from agents.benchmark.headroom import markdown
+
+            out += ["### Headroom", "", markdown(hr["variants"], hr["command"].strip()), ""]
+        if rr:
+            cfg = rr[0]["config"]
+            out += [
+                "### Training runs",
+                "",
+                f"`python -m agents.training.sweep --algos ppo --variants {variant} --seeds "
+                f"{rr[0]['seed']}-{rr[-1]['seed']} --out runs/sweep` (each run `python train.py "
+                f"--variant {variant} --seed K`: {cfg['hyperparameters']['n_timesteps']:,.0f} "
+                f"steps on {cfg['hyperparameters']['n_envs']} sub-environments, the checkpoint "
+                f"chosen on {cfg['args']['val_episodes']} validation scenarios):",
+                "",
+                *runs_table(variant),
+                "",
+            ]
+            if len(rr) > 1:
+                out += [
+                    f"![validation success against environment steps](figures/learning_{variant}.png)",
+                    "",
+                ]
+    return "\n".join(out).rstrip() + "\n"
+
+
+def _quote(arg: str) -> str:
+    return f'"{arg}"' if any(c in arg for c in "*? ") else arg
+
+
+def readme_text() -> str:
+    text = README.read_text()
+    if START not in text or END not in text:
+        raise SystemExit(f"{README}: no {START} ... {END} block")
+    head, rest = text.split(START, 1)
+    _, tail = rest.split(END, 1)
+    return head + readme_block() + tail
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python scripts/results_doc.py", description=__doc__)
+    ap.add_argument("--copy-runs", type=Path, help="a sweep directory to copy the records from")
+    ap.add_argument("--figures", action="store_true", help="also draw the learning curves")
+    ap.add_argument("--check", action="store_true", help="exit 1 if a document differs")
+    args = ap.parse_args(argv)
+    if args.copy_runs:
+        print(f"copied {copy_runs(args.copy_runs)} runs' records into {RESULTS / 'runs'}")
+    text, readme = page(), readme_text()
+    if args.check:
+        stale = [p for p, t in ((PAGE, text), (README, readme)) if p.read_text() != t]
+        for p in stale:
+            print(f"{p} is not the generated one: run python scripts/results_doc.py")
+        return 1 if stale else 0
+    atomic_write(PAGE, text, "docs/results.md")
+    atomic_write(README, readme, "README.md")
+    if args.figures:
+        for p in draw_figures():
+            print(f"wrote {p}")
+    print(f"wrote {PAGE} and the headline block of {README}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

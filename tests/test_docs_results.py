@@ -1,0 +1,60 @@
+"""The user-facing documents: docs/results.md and the README's headline tables are the ones
+scripts/results_doc.py generates from the committed files under results/; every results/ path
+and every local link the documents cite exists; the README is a short guide in the
+newcomer's order."""
+
+from __future__ import annotations
+
+import glob
+import importlib.util
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+
+
+def _results_doc():
+    spec = importlib.util.spec_from_file_location(
+        "results_doc", ROOT / "scripts" / "results_doc.py"
+    )
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_results_page_and_readme_block_are_generated_from_the_committed_results():
+    doc = _results_doc()
+    assert any((ROOT / "results" / "benchmark").glob("*.json.gz"))
+    assert doc.PAGE.read_text() == doc.page()
+    assert doc.README.read_text() == doc.readme_text()
+
+
+@pytest.mark.parametrize("path", DOCS, ids=lambda p: p.name)
+def test_every_results_path_and_local_link_a_document_cites_exists(path):
+    text = path.read_text()
+    cited = set(re.findall(r"(?<![\w/.])results/[\w./*{},-]*[\w*]", text))
+    for name in cited:
+        pattern = re.sub(r"\{([^}]*)\}", "*", name)
+        assert glob.glob(str(ROOT / pattern)), f"{path.name} cites {name}, not in the repository"
+    for target in re.findall(r"\]\(([^)#\s]+)\)", text):
+        if "://" in target:
+            continue
+        assert (path.parent / target).exists(), f"{path.name} links {target}, which is missing"
+
+
+def test_the_readme_is_a_guide_in_the_newcomers_order():
+    lines = (ROOT / "README.md").read_text().splitlines()
+    assert len(lines) <= 250, len(lines)
+    assert lines[2:6] == ["```bash", lines[3], lines[4], "```"]
+    assert lines[3].startswith("make train") and lines[4].startswith("make test")
+    heads = {h: i for i, h in enumerate(lines) if h.startswith("## ")}
+    order = ["## Install", "## Quick start", "## The environment", "## Results", "## Extending"]
+    at = [heads[h] for h in order]
+    assert at == sorted(at), heads
+    assert heads["## Install"] < 40 and heads["## Quick start"] < 60
+    assert heads["## The environment"] < 100 and heads["## Results"] < 150
+    text = "\n".join(lines)
+    assert not re.search(r"\bissue \d+|\b[0-9a-f]{7,40}\b(?![\w.])", text), "history in README"
