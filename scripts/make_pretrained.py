@@ -33,7 +33,7 @@ VARIANT_OF = {"ppo": "random", "ppo-note": "note", "ppo-strong": "strong", "ppo-
 def shipped(sweep: Path, distill: Path) -> list[tuple[str, str, Path, Path]]:
     """(name, variant, model directory, run directory) of every policy to ship."""
     out = [(f"ppo/seed{k}", "random", sweep / f"random/ppo/seed{k}") for k in range(10)]
-    out += [(f"ppo-{v}/seed0", v, sweep / f"{v}/ppo/seed0") for v in ("note", "strong", "gusty")]
+    out += [("ppo-note/seed0", "note", sweep / "note/ppo/seed0")]
     items = [(n, v, d / "best", d) for n, v, d in out]
     for v, name in (("random", "student/seed0"), ("note", "student-note/seed0")):
         d = distill / v / "seed0"
@@ -77,7 +77,7 @@ def card(name: str, variant: str, model_dir: Path, run_dir: Path) -> dict:
         entry["validation"] = {"pool_success_of_the_teachers": rec.get("union_success")}
     else:
         res = json.loads((run_dir / "results.json").read_text())
-        best = max(res["validation_history"], key=lambda e: e["mean_return"])
+        best = next(e for e in res["validation_history"] if e["step"] == res["best_step"])
         entry["source"] = "best"
         entry["command"] = f"python train.py --variant {variant} --seed {cfg['args']['seed']}"
         entry["validation"] = {

@@ -218,7 +218,7 @@ def runs_table(variant: str) -> list[str]:
     ]
     for r in rr:
         res = r["results"]
-        best = max(res["validation_history"], key=lambda e: e["mean_return"])
+        best = next(e for e in res["validation_history"] if e["step"] == res["best_step"])
         lines.append(
             f"| {r['seed']} | {res['num_timesteps']:,} | {res['best_step']:,} | "
             f"{res['best_val_return']:.3f} | {best['success_rate']:.3f} | "
@@ -273,10 +273,14 @@ def draw_figures() -> list[Path]:
 
 
 # ------------------------------------------------------------------------------ documents
+def _sci(x: int) -> str:
+    return "0" if x == 0 else f"{x:.4g}".replace("e+0", "e").replace("e+", "e")
+
+
 def seeds_table() -> list[str]:
     lines = ["| range | seeds |", "|---|---|"]
     for name, (lo, hi) in SEED_RANGES.items():
-        lines.append(f"| {name} | [{lo:.4g}, {hi:.4g}) |")
+        lines.append(f"| {name} | [{_sci(lo)}, {_sci(hi)}) |")
     return lines
 
 
@@ -286,7 +290,8 @@ def readme_block() -> str:
         rows = headline(variant)
         if not rows:
             continue
-        lines += [f"`{env_id}`, the first 1000 scenarios of `{test_set}`:", "", *rows, ""]
+        n = benchmark(test_set)["results"]["scenario_set"]["count"]
+        lines += [f"`{env_id}`, the first {n} scenarios of `{test_set}`:", "", *rows, ""]
     lines += [
         "(`*`: over the training seeds, stratified bootstrap over seeds and scenarios. A learned "
         "policy *wins* only where the paired interval of its per-scenario return difference "
@@ -368,7 +373,7 @@ def page() -> str:
 
 
 def _quote(arg: str) -> str:
-    return f'"{arg}"' if any(c in arg for c in "*? ") else arg
+    return f'"{arg}"' if any(c in arg for c in "*?[ ") else arg
 
 
 def readme_text() -> str:

@@ -24,8 +24,8 @@ key                        meaning
 ========================== ====================================================================
 
 The names (a glob allowed in the benchmark): ``ppo/seed0`` .. ``ppo/seed9`` (the ten default PPO
-seeds on ``WingDeploy-v2``), ``ppo-note/seed*``, ``ppo-strong/seed*``, ``ppo-gusty/seed*`` (the
-other variants) and ``student/seed*`` (policies distilled from the ten PPO seeds). A policy's
+seeds on ``WingDeploy-v2``), ``ppo-note/seed0`` (``WingDeployNote-v2``), ``student/seed0`` and
+``student-note/seed0`` (policies distilled from each variant's ten PPO seeds). A policy's
 actions depend on torch's CPU kernels in the last bits, so a replay on another processor may
 differ by a deployment in a hundred: the test allows one.
 """
