@@ -1,14 +1,16 @@
 """Scenario pools and cached gamma sweeps for training the release-option policy.
 
-Seeds (all below ``agents.scenarios.TRAINING_SEED_LIMIT`` = 1e9, disjoint from each other, from
-train.py's 0 .. 1e8 and from the benchmark's 2e9 + k):
+Seeds (the training pools ``release-option-*`` of :data:`agents.scenarios.seeds.TRAINING_POOLS`:
+all below ``agents.scenarios.TRAINING_SEED_LIMIT`` = 1e9, disjoint from each other, from
+train.py's 0 .. 1e8 + 4096, from the distillation's pool and from the benchmark's 2e9 + k):
 
 * ``train``: ``STRONG_WIND`` (backwind +-18, sidewind +-25 m/s), seeds 4e8 + k, plus the corner
   where an early release matters (backwind 0..18, |sidewind| 17..25 m/s; ``scripts/wind_rule.py``)
   with seeds 4.5e8 + k (positive sidewind) and 4.6e8 + k (negative);
 * ``train-random``: the default ``WindDistribution`` (``WingDeploy-v2``'s winds: backwind +-15,
   sidewind +-18 m/s), 1500 draws, seeds 4.7e8 + k;
-* ``val``: ``STRONG_WIND``, seeds 6e8 + k (model selection and the best constant gamma);
+* ``val``: ``STRONG_WIND``, seeds 4.8e8 + k (model selection and the best constant gamma; until
+  issue 27 on 6e8 + k, the seeds of the distillation pool's corner part);
 * ``val-random``: the default ``WindDistribution``, 1000 draws, seeds 7e8 + k (model selection
   for ``random-v2``).
 
@@ -33,6 +35,7 @@ import numpy as np
 from agents.evaluation import evaluate, scenario_options
 from agents.policies.fixed_gamma import GammaSweep
 from agents.scenarios import STRONG_WIND, TRAINING_SEED_LIMIT, scenario_digest
+from agents.scenarios.seeds import pool_base
 from deploy_env.envs.batch import DeploymentBatch, make_config, validate_options
 from deploy_env.wind.distribution import WindDistribution
 
@@ -40,16 +43,17 @@ KMAX = 6
 GRID_DEG = np.arange(1.0, 121.0)  # the option's choices: 1, 2, ..., 120 deg
 FULL_GRID_DEG = np.arange(0.0, 121.0)  # the best-constant grid (1 deg over [0, 120])
 CACHE_DIR = Path("runs") / "release_option" / "cache"
-CORNER_SEED0 = 450_000_000  # the training pool's corner draws have seeds from here on
+CORNER_SEED0 = pool_base("release-option-corner-pos")  # the corner draws' seeds start here
 CORNER_POS = WindDistribution(backwind=(0.0, 18.0), sidewind=(17.0, 25.0))
 CORNER_NEG = WindDistribution(backwind=(0.0, 18.0), sidewind=(-25.0, -17.0))
 POOLS = {
     # name: [(distribution, first seed, count), ...]
-    "train": [(STRONG_WIND, 400_000_000, 1200), (CORNER_POS, 450_000_000, 300),
-              (CORNER_NEG, 460_000_000, 300)],
-    "train-random": [(WindDistribution(), 470_000_000, 1500)],
-    "val": [(STRONG_WIND, 600_000_000, 1000)],
-    "val-random": [(WindDistribution(), 700_000_000, 1000)],
+    "train": [(STRONG_WIND, pool_base("release-option-train"), 1200),
+              (CORNER_POS, pool_base("release-option-corner-pos"), 300),
+              (CORNER_NEG, pool_base("release-option-corner-neg"), 300)],
+    "train-random": [(WindDistribution(), pool_base("release-option-train-random"), 1500)],
+    "val": [(STRONG_WIND, pool_base("release-option-val"), 1000)],
+    "val-random": [(WindDistribution(), pool_base("release-option-val-random"), 1000)],
 }  # fmt: skip
 
 

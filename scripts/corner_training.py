@@ -28,10 +28,11 @@ import os
 import numpy as np
 
 from agents.cliutil import fraction_variable
+from agents.scenarios.seeds import EPISODE_STREAMS
 from deploy_env.wind import distribution as wind_distribution
 from deploy_env.wind.distribution import EpisodeStreams
 
-CORNER_STREAM = 97  # a child of the episode's streams that no wind component uses
+CORNER_STREAM = EPISODE_STREAMS["corner"]  # 97: a child no wind component or env part uses
 
 
 def _pair(name: str, default: str) -> tuple[float, float]:

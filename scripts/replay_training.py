@@ -33,10 +33,11 @@ import os
 from collections import OrderedDict
 
 from agents.cliutil import fraction_variable
+from agents.scenarios.seeds import EPISODE_STREAMS
 from deploy_env.envs import batch as batch_module
 from deploy_env.wind.distribution import EpisodeStreams
 
-REPLAY_STREAM = 98  # a child of the episode's streams that no wind component uses
+REPLAY_STREAM = EPISODE_STREAMS["replay"]  # 98: a child no wind component or env part uses
 
 
 def _fraction(text: str) -> float:

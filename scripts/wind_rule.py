@@ -25,11 +25,11 @@ from agents.evaluation import evaluate
 from agents.policies.fixed_gamma import GammaSweep
 from agents.policies.oracle import best_constant, evaluate_oracle
 from agents.scenarios import STRONG_WIND, load_scenarios
-from agents.scenarios.seeds import check_training_seed
+from agents.scenarios.seeds import check_training_seed, pool_base
 from deploy_env.files import OutputPathError, atomic_write, check_output_path
 
 PROG = "scripts/wind_rule.py"
-TRAIN_SEED0 = 300_000_000
+TRAIN_SEED0 = pool_base("wind-rule")  # 3e8: the training pool of its fitting set
 
 
 def rule_gamma(wind, north_min, east_min, early, late) -> float:

@@ -1,5 +1,7 @@
 """The seed ranges of every scenario stream, declared once: training, validation, evaluation and
-each shipped set draw from disjoint ranges (``tests/test_seeds.py`` asserts it).
+each shipped set draw from disjoint ranges (``tests/test_seeds.py`` asserts it), and so do the
+pools inside the training range (:data:`TRAINING_POOLS`); the child streams the training-scenario
+sources draw from are numbered here too (:data:`EPISODE_STREAMS`).
 
 A scenario's ``seed`` is the seed of the episode's random stream: an environment reset with
 that seed and no options draws the very same scenario (its wind from
@@ -10,10 +12,7 @@ episode (model selection, the best constant's choice) and no test episode share 
 =========================  =============================  ==========================================
 range                      seeds                          used by
 =========================  =============================  ==========================================
-``training``               [0, 1e9)                       train.py's sub-environments (``--seed`` +
-                                                          i, i < n_envs; later resets continue
-                                                          those streams), scripts' fitting sets,
-                                                          the distillation pool (5e8 + k, 6e8 + k)
+``training``               [0, 1e9)                       the pools of :data:`TRAINING_POOLS`
 ``evaluation``             [1.000e9, 1.010e9)             train.py's held-out final comparison
 ``validation-random-v2``   [1.130e9, 1.140e9)             train.py's model selection, the best
                                                           constant for random-v2 / sidewind-sweep
@@ -31,6 +30,33 @@ range                      seeds                          used by
 Retired, and reused by no range (``RETIRED``): the v0 sets (seeds 2e9 + k, shared by
 random/strong/gusty and by train.py's validation) and the v1 sets (validation 1.10e9-1.13e9,
 test 2.10e9-2.13e9; the v1 default winds).
+
+The pools inside ``training`` (:data:`TRAINING_POOLS`, pairwise disjoint; a pool's seeds are
+``first + k``):
+
+===============================  ================  ============================================
+pool                             seeds             used by
+===============================  ================  ============================================
+``train.py``                     [0, 1e8 + 4096)   train.py's (and tune.py's) sub-environments:
+                                                   ``--seed`` + i (``--seed`` <= 1e8, i <
+                                                   ``--n-envs`` <= 4096); later resets continue
+                                                   those streams
+``wind-rule``                    [3.0e8, 3.1e8)    ``wind_rule.py``'s fitting set
+``release-option-train``         [4.0e8, 4.1e8)    the release option's ``train`` pool
+                                                   (``STRONG_WIND``)
+``release-option-corner-pos``    [4.5e8, 4.6e8)    its corner draws, sidewind > 0
+``release-option-corner-neg``    [4.6e8, 4.7e8)    its corner draws, sidewind < 0
+``release-option-train-random``  [4.7e8, 4.8e8)    its ``train-random`` pool (default winds)
+``release-option-val``           [4.8e8, 4.9e8)    its ``val`` pool (``STRONG_WIND``); until
+                                                   issue 27 on 6e8 + k, the seeds of the
+                                                   distillation's corner part
+``distill-plain``                [5e8, 6e8)        the distillation pool's plain part
+``distill-corner``               [6e8, 7e8)        the distillation pool's corner part
+``release-option-val-random``    [7.0e8, 7.1e8)    the release option's ``val-random`` pool
+===============================  ================  ============================================
+
+The small fixed seeds of the tools (``scripts/bench_*.py``, ``soak.py``: 0 .. 7) are one
+reset each, not scenario pools; they lie in ``train.py``'s pool.
 """
 
 from __future__ import annotations
@@ -64,6 +90,27 @@ RETIRED: dict[str, tuple[int, int]] = {
 
 TRAINING_SEED_LIMIT = SEED_RANGES["training"][1]
 MAX_TRAIN_SEED = 10**8  # train.py --seed; its sub-environments use seed .. seed + n_envs - 1
+MAX_TRAIN_ENVS = 4096  # train.py --n-envs
+
+TRAINING_POOLS: dict[str, tuple[int, int]] = {
+    "train.py": (0, MAX_TRAIN_SEED + MAX_TRAIN_ENVS),
+    "wind-rule": (300_000_000, 300_000_000 + BLOCK),
+    "release-option-train": (400_000_000, 400_000_000 + BLOCK),
+    "release-option-corner-pos": (450_000_000, 450_000_000 + BLOCK),
+    "release-option-corner-neg": (460_000_000, 460_000_000 + BLOCK),
+    "release-option-train-random": (470_000_000, 470_000_000 + BLOCK),
+    "release-option-val": (480_000_000, 480_000_000 + BLOCK),
+    "distill-plain": (500_000_000, 600_000_000),
+    "distill-corner": (600_000_000, 700_000_000),
+    "release-option-val-random": (700_000_000, 700_000_000 + BLOCK),
+}
+"""name -> [first, end) of a pool's seeds, each inside the ``training`` range."""
+
+EPISODE_STREAMS: dict[str, int] = {"pool": 96, "corner": 97, "replay": 98}
+"""The child streams of an episode's :class:`~deploy_env.streams.EpisodeStreams` that the
+training-scenario sources (:mod:`agents.training.sources`) draw from: which pool scenario, the
+corner mixture's choice and redraw, the failure replay's choice.  No wind component and no
+stream of :data:`deploy_env.streams.RESERVED_STREAMS` has these numbers (tests/test_seeds.py)."""
 
 
 def seed_base(name: str) -> int:
@@ -76,6 +123,17 @@ def seeds(name: str, count: int) -> list[int]:
     lo, hi = SEED_RANGES[name]
     n = checks.integer(f"number of {name} scenarios", count, 0, hi - lo)
     return list(range(lo, lo + n))
+
+
+def pool_base(name: str) -> int:
+    """The first seed of the training pool ``name`` (:data:`TRAINING_POOLS`)."""
+    return TRAINING_POOLS[name][0]
+
+
+def pool_size(name: str) -> int:
+    """How many seeds the training pool ``name`` holds."""
+    lo, hi = TRAINING_POOLS[name]
+    return hi - lo
 
 
 def range_of(seed: int) -> str | None:

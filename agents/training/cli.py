@@ -50,7 +50,7 @@ from agents.cliutil import (
 )
 from agents.policies.fixed_gamma import check_gamma
 from agents.policies.learned import ALGOS, ALIASES, canonical_algo
-from agents.scenarios.seeds import MAX_TRAIN_SEED, SEED_RANGES
+from agents.scenarios.seeds import MAX_TRAIN_ENVS, MAX_TRAIN_SEED, SEED_RANGES
 from agents.scenarios.sets import FAMILIES
 from agents.training.checkpoint import json_text
 from agents.training.hyperparams import (
@@ -76,7 +76,7 @@ DEFAULT_EVAL_EPISODES = 200
 DEFAULT_VAL_EPISODES = 200
 LIMITS = {
     "timesteps": (1, 10**9),
-    "n_envs": (1, 4096),
+    "n_envs": (1, MAX_TRAIN_ENVS),
     "seed": (0, MAX_TRAIN_SEED),
     "eval_episodes": (1, 100_000),
     "val_episodes": (1, 10_000),

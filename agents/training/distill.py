@@ -44,17 +44,19 @@ from pathlib import Path
 import numpy as np
 
 from agents.evaluation import evaluate
+from agents.scenarios.seeds import pool_base, pool_size
 from agents.scenarios.sets import FAMILIES, scenario_digest, scenarios_on_seeds
 from agents.training.checkpoint import write_json
 from deploy_env import checks
 from deploy_env.files import atomic_path, atomic_write, check_outputs
 from deploy_env.wind.distribution import WindDistribution
 
-POOL_SEEDS = {"plain": 500_000_000, "corner": 600_000_000}
-"""First seeds of the pool's two parts: in the training range [0, 1e9), above train.py's
-sub-environment seeds (--seed + i <= 1e8 + n_envs) and 1e8 apart."""
+POOL_SEEDS = {"plain": pool_base("distill-plain"), "corner": pool_base("distill-corner")}
+"""First seeds of the pool's two parts: the training pools ``distill-plain`` and
+``distill-corner`` (:data:`agents.scenarios.seeds.TRAINING_POOLS`, 5e8 + k and 6e8 + k), in the
+training range [0, 1e9) and disjoint from train.py's sub-environment seeds and every other pool."""
 CORNER_WINDS = WindDistribution(backwind=(0.0, 15.0), sidewind=(16.5, 18.0))
-POOL_PART = 100_000_000  # seeds per part
+POOL_PART = min(pool_size("distill-plain"), pool_size("distill-corner"))  # seeds per part
 
 
 def pool_scenarios(n_plain: int, n_corner: int, family: str = "random") -> list[dict]:

@@ -24,6 +24,7 @@ from deploy_env.envs.config import (  # noqa: F401  (make_config, validate_optio
 )
 from deploy_env.envs.observation import NOISE_ROWS, noise_std, observe_one
 from deploy_env.envs.reward import FAILURES, NPREV, TASK, reward_and_end, task_constants
+from deploy_env.envs.streams import STREAM_RANDOMIZE, STREAM_SENSOR_NOISE, EpisodeStreams
 from deploy_env.physics.cache import NCACHE
 from deploy_env.physics.constraints import FREE, LOCK, MODE_ENGAGED
 from deploy_env.physics.integrator import (
@@ -40,13 +41,7 @@ from deploy_env.physics.kinematics import euler_321
 from deploy_env.physics.simulate import initial_state
 from deploy_env.physics.state import NU, NX, SPEED, STATE
 from deploy_env.physics.validity import NVB, state_is_physical, validity_bounds, wind_speed_bound
-from deploy_env.wind.distribution import (
-    STREAM_RANDOMIZE,
-    STREAM_SENSOR_NOISE,
-    EpisodeStreams,
-    build_wind,
-    wind_width,
-)
+from deploy_env.wind.distribution import build_wind, wind_width
 
 # the info contract: the keys of every step's info, of the end info and of its scenario
 STEP_INFO_KEYS = ("time", "hinge_angle", "hinge_rate", "transmission_engaged", "locked", "roll_deg")

@@ -8,7 +8,9 @@ from child k of ``numpy.random.SeedSequence(entropy)`` (``SeedSequence.spawn``'s
 k being the component's fixed ``stream`` number.  So adding a component (with the next free
 stream number) shifts no existing component's numbers, and switching the gust or turbulence on
 or off changes no mean wind.  The turbulence samples and the env's ``randomize`` draws have
-streams of their own too (``STREAM_TURBULENCE_NOISE``, ``STREAM_RANDOMIZE``).
+streams of their own too (``STREAM_TURBULENCE_NOISE``, ``STREAM_RANDOMIZE``): every child
+stream that is not a component is numbered in :mod:`deploy_env.streams`, with
+:class:`EpisodeStreams` (re-exported here).
 
 Adding a wind component: one class here (its ``key`` in the scenario, its ``stream``, the
 ``WindDistribution`` fields it reads with their ranges, and :meth:`WindComponent.draw`), its
@@ -25,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from deploy_env import checks
+from deploy_env.streams import RESERVED_STREAMS, STREAM_TURBULENCE_NOISE, EpisodeStreams
 from deploy_env.wind import dryden
 from deploy_env.wind.dryden import (  # noqa: F401  (re-exported: the model's public names)
     ALTITUDE_MAX,
@@ -59,33 +62,6 @@ __all__ = [
     "build_wind",
     "validate_wind_vector",
 ]
-
-# child streams that are not wind components (numbers are never reused or moved)
-STREAM_TURBULENCE_NOISE = 3  # the Dryden samples of the episode
-STREAM_RANDOMIZE = 4  # the env's per-episode randomize draws (deploy_env.envs.batch)
-STREAM_SENSOR_NOISE = 5  # the "avionics" observation's sensor noise (deploy_env.envs.batch)
-_RESERVED_STREAMS = {
-    STREAM_TURBULENCE_NOISE: "turbulence noise",
-    STREAM_RANDOMIZE: "randomize",
-    STREAM_SENSOR_NOISE: "sensor noise",
-}
-
-
-class EpisodeStreams:
-    """The independent random streams of one episode.
-
-    One draw from ``rng`` (63 bits of entropy) per episode, whatever the components;
-    :meth:`generator` ``(k)`` is a generator over child k of ``SeedSequence(entropy)``.
-    """
-
-    def __init__(self, rng: np.random.Generator):
-        if not isinstance(rng, np.random.Generator):
-            raise ValueError(f"rng must be a numpy.random.Generator, got {rng!r}")
-        self.entropy = int(rng.integers(0, 2**63))
-
-    def generator(self, stream: int) -> np.random.Generator:
-        child = np.random.SeedSequence(self.entropy, spawn_key=(int(stream),))
-        return np.random.default_rng(child)
 
 
 def _streams(rng) -> EpisodeStreams:
@@ -145,7 +121,7 @@ WIND_COMPONENTS: list[WindComponent] = []
 def wind_component(cls):
     """Class decorator: register a :class:`WindComponent` (unique key and stream number)."""
     inst = cls()
-    taken = {c.stream: c.key for c in WIND_COMPONENTS} | _RESERVED_STREAMS
+    taken = {c.stream: c.key for c in WIND_COMPONENTS} | RESERVED_STREAMS
     if not inst.key or any(c.key == inst.key for c in WIND_COMPONENTS):
         raise ValueError(f"wind component key {inst.key!r} is empty or taken")
     if not (isinstance(inst.stream, int) and inst.stream >= 0) or inst.stream in taken:
