@@ -5,7 +5,7 @@ all below ``agents.scenarios.TRAINING_SEED_LIMIT`` = 1e9, disjoint from each oth
 train.py's 0 .. 1e8 + 4096, from the distillation's pool and from the benchmark's 2e9 + k):
 
 * ``train``: ``STRONG_WIND`` (backwind +-18, sidewind +-25 m/s), seeds 4e8 + k, plus the corner
-  where an early release matters (backwind 0..18, |sidewind| 17..25 m/s; ``scripts/wind_rule.py``)
+  where an early release matters (``STRONG_CORNER``: backwind 0..18, |sidewind| 17..25 m/s)
   with seeds 4.5e8 + k (positive sidewind) and 4.6e8 + k (negative);
 * ``train-random``: the default ``WindDistribution`` (``WingDeploy-v2``'s winds: backwind +-15,
   sidewind +-18 m/s), 1500 draws, seeds 4.7e8 + k;
@@ -35,6 +35,7 @@ import numpy as np
 from agents.evaluation import evaluate, scenario_options
 from agents.policies.fixed_gamma import GammaSweep
 from agents.scenarios import STRONG_WIND, TRAINING_SEED_LIMIT, scenario_digest
+from agents.scenarios.corners import STRONG_CORNER
 from agents.scenarios.seeds import pool_base
 from deploy_env.envs.batch import DeploymentBatch, make_config, validate_options
 from deploy_env.wind.distribution import WindDistribution
@@ -44,8 +45,8 @@ GRID_DEG = np.arange(1.0, 121.0)  # the option's choices: 1, 2, ..., 120 deg
 FULL_GRID_DEG = np.arange(0.0, 121.0)  # the best-constant grid (1 deg over [0, 120])
 CACHE_DIR = Path("runs") / "release_option" / "cache"
 CORNER_SEED0 = pool_base("release-option-corner-pos")  # the corner draws' seeds start here
-CORNER_POS = WindDistribution(backwind=(0.0, 18.0), sidewind=(17.0, 25.0))
-CORNER_NEG = WindDistribution(backwind=(0.0, 18.0), sidewind=(-25.0, -17.0))
+CORNER_POS = STRONG_CORNER.side(+1)  # backwind (0, 18), sidewind (17, 25) m/s
+CORNER_NEG = STRONG_CORNER.side(-1)  # backwind (0, 18), sidewind (-25, -17) m/s
 POOLS = {
     # name: [(distribution, first seed, count), ...]
     "train": [(STRONG_WIND, pool_base("release-option-train"), 1200),
@@ -82,9 +83,9 @@ def pool(name: str, limit: int | None = None) -> list[dict]:
 
 
 def is_corner(scenarios) -> np.ndarray:
-    """Scenarios in the corner of the training pool (backwind >= 0, |sidewind| >= 17 m/s)."""
-    w = np.array([s["wind"] for s in scenarios], dtype=np.float64)
-    return (w[:, 0] >= 0.0) & (np.abs(w[:, 1]) >= 17.0)
+    """Scenarios in the corner of the training pool (``STRONG_CORNER``'s inner edges: backwind
+    >= 0, |sidewind| >= 17 m/s)."""
+    return STRONG_CORNER.beyond_inner_edges([s["wind"] for s in scenarios])
 
 
 def early_observations(scenarios, env_kwargs=None, kmax: int = KMAX) -> np.ndarray:

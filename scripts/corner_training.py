@@ -28,6 +28,7 @@ import os
 import numpy as np
 
 from agents.cliutil import fraction_variable
+from agents.scenarios.corners import CORNER, WindCorner
 from agents.scenarios.seeds import EPISODE_STREAMS
 from deploy_env.wind import distribution as wind_distribution
 from deploy_env.wind.distribution import EpisodeStreams
@@ -50,13 +51,13 @@ def _weight(text: str) -> float:
     return fraction_variable("CORNER_WEIGHT", text)
 
 
-def check_corner(backwind, sidewind) -> None:
-    """SystemExit unless the corner lies inside what a ``WindDistribution`` accepts (the
-    sidewind range being of magnitudes, >= 0)."""
+def check_corner(backwind, sidewind) -> WindCorner:
+    """The corner, or SystemExit unless it lies inside what a ``WindDistribution`` accepts
+    (the sidewind range being of magnitudes, >= 0)."""
     if sidewind[0] < 0.0:
         raise SystemExit(f"CORNER_SIDEWIND is a magnitude range, lo >= 0, got {sidewind}")
     try:
-        wind_distribution.WindDistribution(backwind=backwind, sidewind=(-sidewind[1], sidewind[1]))
+        return WindCorner(backwind=backwind, sidewind=sidewind)
     except ValueError as e:
         raise SystemExit(f"CORNER_BACKWIND / CORNER_SIDEWIND: {e}") from None
 
@@ -66,6 +67,7 @@ def corner_sampler(weight: float, backwind, sidewind):
     episodes in the corner (backwind in ``backwind``, sidewind magnitude in ``sidewind``)."""
     plain = wind_distribution.WindDistribution.sample
     state = {"on": True}
+    corner = WindCorner(backwind=backwind, sidewind=sidewind)
 
     def sample(self, rng):
         streams = rng if isinstance(rng, EpisodeStreams) else EpisodeStreams(rng)
@@ -73,10 +75,7 @@ def corner_sampler(weight: float, backwind, sidewind):
         if state["on"]:
             g = streams.generator(CORNER_STREAM)
             if g.random() < weight:
-                w = np.array(out["wind"], dtype=float)
-                w[0] = g.uniform(*backwind)
-                w[1] = (1.0 if g.random() >= 0.5 else -1.0) * g.uniform(*sidewind)
-                out["wind"] = w
+                out["wind"] = corner.redraw(out["wind"], g)
         return out
 
     return sample, state
@@ -86,8 +85,8 @@ def install() -> None:
     """Patch the wind's sampling and train.py's scenario sets with the corner of the
     environment's ``CORNER_*`` variables (validation and held-out: the task's own winds)."""
     weight = _weight(os.environ.get("CORNER_WEIGHT", "0.3"))
-    backwind = _pair("CORNER_BACKWIND", "0,15")
-    sidewind = _pair("CORNER_SIDEWIND", "16.5,18")
+    backwind = _pair("CORNER_BACKWIND", "{:g},{:g}".format(*CORNER.backwind))  # "0,15"
+    sidewind = _pair("CORNER_SIDEWIND", "{:g},{:g}".format(*CORNER.sidewind))  # "16.5,18"
     check_corner(backwind, sidewind)
     sample, state = corner_sampler(weight, backwind, sidewind)
     wind_distribution.WindDistribution.sample = sample

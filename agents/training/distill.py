@@ -8,8 +8,9 @@ ICLR 2016) with DAgger's data aggregation (Ross, Gordon & Bagnell, "A Reduction 
 Learning and Structured Prediction to No-Regret Online Learning", AISTATS 2011):
 
 1. **Pool.** ``n_plain`` training deployments of the variant's own winds and ``n_corner`` in the
-   wind corner that holds the failures (backwind U(0, 15), sidewind U(16.5, 18) m/s: one side
-   is enough, the policies being mirror-invariant), on seeds of the training range that train.py
+   wind corner that holds the failures (:data:`agents.scenarios.corners.CORNER`'s one side:
+   backwind U(0, 15), sidewind U(16.5, 18) m/s; one side is enough, the policies being
+   mirror-invariant), on seeds of the training range that train.py
    never uses (:data:`POOL_SEEDS`).
 2. **Teachers.** Every teacher (a run's ``best/`` model) runs every pool deployment,
    deterministically; its observations, actions, returns and outcomes are kept (and cached).
@@ -44,18 +45,18 @@ from pathlib import Path
 import numpy as np
 
 from agents.evaluation import evaluate
+from agents.scenarios.corners import CORNER
 from agents.scenarios.seeds import pool_base, pool_size
 from agents.scenarios.sets import FAMILIES, scenario_digest, scenarios_on_seeds
 from agents.training.checkpoint import write_json
 from deploy_env import checks
 from deploy_env.files import atomic_path, atomic_write, check_outputs
-from deploy_env.wind.distribution import WindDistribution
 
 POOL_SEEDS = {"plain": pool_base("distill-plain"), "corner": pool_base("distill-corner")}
 """First seeds of the pool's two parts: the training pools ``distill-plain`` and
 ``distill-corner`` (:data:`agents.scenarios.seeds.TRAINING_POOLS`, 5e8 + k and 6e8 + k), in the
 training range [0, 1e9) and disjoint from train.py's sub-environment seeds and every other pool."""
-CORNER_WINDS = WindDistribution(backwind=(0.0, 15.0), sidewind=(16.5, 18.0))
+CORNER_WINDS = CORNER.side(+1)  # backwind (0, 15), sidewind (16.5, 18) m/s: one side
 POOL_PART = min(pool_size("distill-plain"), pool_size("distill-corner"))  # seeds per part
 
 
