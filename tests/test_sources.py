@@ -26,9 +26,7 @@ def test_each_user_of_a_corner_gets_the_winds_it_had():
     )
     winds = [[0.0, 17.0, 0.0], [-0.1, 20.0, 0.0], [5.0, -16.9, 0.0], [18.0, -25.0, 1.0]]
     scen = [{"wind": w} for w in winds]
-    np.testing.assert_array_equal(
-        release_option_data.is_corner(scen), [True, False, False, True]
-    )
+    np.testing.assert_array_equal(release_option_data.is_corner(scen), [True, False, False, True])
     assert CORNER.backwind == (0.0, 15.0) and CORNER.sidewind == (16.5, 18.0)
     assert STRONG_CORNER.backwind == (0.0, 18.0) and STRONG_CORNER.sidewind == (17.0, 25.0)
 
