@@ -180,22 +180,20 @@ def profile_single(seconds: float) -> dict:
 
     spent = {}
     originals = {}
-    modules = [task]
-    for module in modules:
-        for name, value in list(vars(module).items()):
-            if isinstance(value, CPUDispatcher):
-                originals[(module, name)] = value
+    for name, value in list(vars(task).items()):  # the batch module's compiled functions
+        if isinstance(value, CPUDispatcher):
+            originals[name] = value
 
-                def timed_call(*args, _f=value, _n=name, **kwargs):
-                    t0 = time.perf_counter()
-                    try:
-                        return _f(*args, **kwargs)
-                    finally:
-                        dt = time.perf_counter() - t0
-                        calls, total = spent.get(_n, (0, 0.0))
-                        spent[_n] = (calls + 1, total + dt)
+            def timed_call(*args, _f=value, _n=name, **kwargs):
+                t0 = time.perf_counter()
+                try:
+                    return _f(*args, **kwargs)
+                finally:
+                    dt = time.perf_counter() - t0
+                    calls, total = spent.get(_n, (0, 0.0))
+                    spent[_n] = (calls + 1, total + dt)
 
-                setattr(module, name, timed_call)
+            setattr(task, name, timed_call)
     try:
         env = WingDeployEnv()
         step = single_env_stepper(env, "random", seed=1)
@@ -210,8 +208,8 @@ def profile_single(seconds: float) -> dict:
             n += 64
         wall = time.perf_counter() - start
     finally:
-        for (module, name), value in originals.items():
-            setattr(module, name, value)
+        for name, value in originals.items():
+            setattr(task, name, value)
     compiled = sum(t for _, t in spent.values())
     # cProfile of the same loop (own time per function)
     env = WingDeployEnv()

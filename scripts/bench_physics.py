@@ -117,11 +117,11 @@ def count_assemblies(policy: str, steps: int) -> dict:
         ("_locate", "event location (partial steps)"),
         ("_earliest_crossing", "earlier crossings before a cut"),
         ("_hidden_angle_crossing", "turning points of hinge angles"),
-        ("_apply_event", "event application, contacts, clutch"),
+        ("apply_event", "event application, contacts, clutch"),
         ("set_transmission", "engage / release (the action)"),
         ("reset_one", "reset"),
         ("observe_one", "observation (avionics)"),
-        ("_all_events", "event functions at a sub-step's end (clutch torque)"),
+        ("all_events", "event functions at a sub-step's end (clutch torque)"),
         ("rk4_from_k1", "RK4 stages 2-4"),
         ("advance", "RK4 stage 1 (not shared)"),
     )
@@ -218,8 +218,8 @@ from deploy_env.physics.constraints import (  # noqa: E402
 from deploy_env.physics.dynamics import energy, mass_matrix_and_forces, mass_matrix_and_forces_into  # noqa: E402
 from deploy_env.physics.integrator import (  # noqa: E402
     NE,
-    _all_events,
     advance,
+    all_events,
     default_substep,
     derivative,
     derivative_batch,
@@ -291,7 +291,7 @@ def _loop_events(x, P, W, mode, rigid, sched, n):
     at = new_cache()  # t changes every call: each call assembles, as at a sub-step's end
     acc = 0.0
     for i in range(n):
-        _all_events(x, 1e-9 * i, P, W, mode, rigid, sched, g, at)
+        all_events(x, 1e-9 * i, P, W, mode, rigid, sched, g, at)
         acc += g[0]
     return acc
 
@@ -308,7 +308,7 @@ def _smooth_steps(x, mode, P, W, dt, sched, nsteps, with_events):
     for _ in range(nsteps):
         rk4_step(x, t, dt, P, W, mode, rigid, xn)
         if with_events:
-            _all_events(xn, t + dt, P, W, mode, rigid, sched, g, at)
+            all_events(xn, t + dt, P, W, mode, rigid, sched, g, at)
             acc += g[0]
         x[:] = xn
         t += dt
@@ -557,7 +557,7 @@ class EventStorm(RuntimeError):
 def _guarded_reference(p, sched, wind, rec, limit=2000):
     """simulate(method='reference') with a cap on the number of events (it can chatter)."""
     mod = sys.modules["deploy_env.physics.simulate"]
-    original = mod._apply_event
+    original = mod.apply_event
     count = [0]
 
     def guarded(k, x, t, *a):
@@ -566,11 +566,11 @@ def _guarded_reference(p, sched, wind, rec, limit=2000):
             raise EventStorm(f"{count[0]} events, t = {t:.9f}")
         return original(k, x, t, *a)
 
-    mod._apply_event = guarded
+    mod.apply_event = guarded
     try:
         return simulate(p, sched, wind=wind, record_interval=rec, method="reference")
     finally:
-        mod._apply_event = original
+        mod.apply_event = original
 
 
 def accuracy_sweep(quick):

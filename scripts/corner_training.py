@@ -7,18 +7,19 @@
 
 takes every train.py argument.  A fraction ``CORNER_WEIGHT`` of the *training* episodes has
 its mean wind redrawn in the corner: backwind uniform in ``CORNER_BACKWIND`` and sidewind of
-magnitude uniform in ``CORNER_SIDEWIND`` (m/s), its side chosen at random (the mirror-invariant
-policy sees both sides alike anyway).  The redraw uses a stream of the episode's own
-:class:`~deploy_env.wind.distribution.EpisodeStreams` (child 97, which no wind component uses),
-so a run is as reproducible as train.py's.  Validation and held-out scenarios are drawn from
-the variant's own distribution, as in train.py, and scored on the task's winds.
+magnitude uniform in ``CORNER_SIDEWIND`` (m/s; default :data:`agents.scenarios.corners.CORNER`),
+its side chosen at random (the mirror-invariant policy sees both sides alike anyway).  The
+training environment's scenario source is :class:`agents.training.sources.CornerMixture`, whose
+redraw uses the ``corner`` stream of the episode's own streams, so a run is as reproducible as
+train.py's.  Validation and held-out scenarios are drawn from the variant's own distribution,
+as in train.py, and scored on the task's winds.
 
 Why: each PPO seed's best checkpoint fails 12-37 of the 1000 ``random-v2`` test scenarios,
 nearly all at ``|sidewind|`` 17.2-17.9 m/s with backwinds of 4-14 m/s, where the default
 winds put 1 in 77 training episodes (the default corner weight 0.3 puts 1 in 9).  The
 experiment, not the environment, changes the distribution (the task's winds stay those of
-``WingDeploy-v2``), hence a script rather than a ``WindDistribution`` option.  The corner's
-ranges are checked against the wind distribution's own bounds (``WindDistribution``).
+``WingDeploy-v2``), hence a training source rather than a ``WindDistribution`` option.  The
+corner's ranges are checked against the wind distribution's own bounds (``WindDistribution``).
 """
 
 from __future__ import annotations
@@ -29,11 +30,8 @@ import numpy as np
 
 from agents.cliutil import fraction_variable
 from agents.scenarios.corners import CORNER, WindCorner
-from agents.scenarios.seeds import EPISODE_STREAMS
-from deploy_env.wind import distribution as wind_distribution
-from deploy_env.wind.distribution import EpisodeStreams
-
-CORNER_STREAM = EPISODE_STREAMS["corner"]  # 97: a child no wind component or env part uses
+from agents.training.sources import CornerMixture
+from deploy_env.envs.sources import DISTRIBUTION
 
 
 def _pair(name: str, default: str) -> tuple[float, float]:
@@ -62,54 +60,19 @@ def check_corner(backwind, sidewind) -> WindCorner:
         raise SystemExit(f"CORNER_BACKWIND / CORNER_SIDEWIND: {e}") from None
 
 
-def corner_sampler(weight: float, backwind, sidewind):
-    """A ``WindDistribution.sample`` that redraws the mean wind of a fraction ``weight`` of the
-    episodes in the corner (backwind in ``backwind``, sidewind magnitude in ``sidewind``)."""
-    plain = wind_distribution.WindDistribution.sample
-    state = {"on": True}
-    corner = WindCorner(backwind=backwind, sidewind=sidewind)
-
-    def sample(self, rng):
-        streams = rng if isinstance(rng, EpisodeStreams) else EpisodeStreams(rng)
-        out = plain(self, streams)
-        if state["on"]:
-            g = streams.generator(CORNER_STREAM)
-            if g.random() < weight:
-                out["wind"] = corner.redraw(out["wind"], g)
-        return out
-
-    return sample, state
-
-
-def install() -> None:
-    """Patch the wind's sampling and train.py's scenario sets with the corner of the
-    environment's ``CORNER_*`` variables (validation and held-out: the task's own winds)."""
+def source_from_environment(inner=DISTRIBUTION) -> CornerMixture:
+    """The corner mixture of the environment's ``CORNER_*`` variables over ``inner``."""
     weight = _weight(os.environ.get("CORNER_WEIGHT", "0.3"))
     backwind = _pair("CORNER_BACKWIND", "{:g},{:g}".format(*CORNER.backwind))  # "0,15"
     sidewind = _pair("CORNER_SIDEWIND", "{:g},{:g}".format(*CORNER.sidewind))  # "16.5,18"
-    check_corner(backwind, sidewind)
-    sample, state = corner_sampler(weight, backwind, sidewind)
-    wind_distribution.WindDistribution.sample = sample
-
-    import agents.training.run as run
-
-    scenarios = run.sampled_scenarios
-
-    def task_scenarios(*args, **kwargs):  # validation / held-out: the task's own winds
-        state["on"] = False
-        try:
-            return scenarios(*args, **kwargs)
-        finally:
-            state["on"] = True
-
-    run.sampled_scenarios = task_scenarios
+    return CornerMixture(weight, check_corner(backwind, sidewind), inner)
 
 
-def main() -> None:
-    install()
+def main(argv=None) -> None:
+    source = source_from_environment()
     from agents.training import main as train_main
 
-    train_main()
+    train_main(argv, source=source)
 
 
 if __name__ == "__main__":

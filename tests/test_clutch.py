@@ -37,7 +37,7 @@ from deploy_env.physics.integrator import (
     EV_LOCK,
     EV_STOP,
     METRIC,
-    _apply_event,
+    apply_event,
     new_metrics,
     set_transmission,
 )
@@ -278,7 +278,7 @@ def test_impacts_pass_no_impulse_through_a_finite_clutch(k):
         xm = x.copy()
         lin0, ang0 = momentum(x, P)
         p9_0 = mass_matrix_and_forces(x, 0.0, P, ZERO_WIND)[0][SPEED.U9] @ x[U0:]
-        _apply_event(
+        apply_event(
             EV_LOCK if case == "lock" else EV_STOP, x, 0.1, P, ZERO_WIND, mode, p.rigid, met
         )
         assert mode[0] == (LOCK if case == "lock" else STOP) and mode[1] == FREE

@@ -280,7 +280,7 @@ def test_locked_wing_stays_locked(k, schedule, wind):
 # again forever (LD, k=500, 20 m/s)
 def test_reference_stop_release_does_not_chatter(monkeypatch):
     sim_mod = sys.modules["deploy_env.physics.simulate"]
-    original = sim_mod._apply_event
+    original = sim_mod.apply_event
     count = []
 
     def guarded(k, x, t, *args):
@@ -289,7 +289,7 @@ def test_reference_stop_release_does_not_chatter(monkeypatch):
             raise RuntimeError(f"event storm at t = {t}")
         return original(k, x, t, *args)
 
-    monkeypatch.setattr(sim_mod, "_apply_event", guarded)
+    monkeypatch.setattr(sim_mod, "apply_event", guarded)
     p = AircraftParams(wing_stiffness=K_ELASTIC)
     r = simulate(p, Schedule(), wind=(0.0, 20.0, 0.0), method="reference", t_final=0.3)
     assert len(count) < 50 and r.time[-1] == pytest.approx(0.3)

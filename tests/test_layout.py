@@ -164,3 +164,112 @@ def test_numba_cache_is_keyed_by_the_whole_source(tmp_path, monkeypatch):
     first = mod.source_key()
     (pkg / "a.py").write_text("x = 2\n")
     assert mod.source_key() != first
+
+
+# ---- private names and other modules' attributes ---------------------------------------------
+PROJECT = ("deploy_env", "agents", "scripts", "experiments")
+SCANNED = [p for d in PROJECT for p in sorted((ROOT / d).rglob("*.py"))] + [ROOT / "train.py"]
+_FILES = {str(p.relative_to(ROOT)) for p in SCANNED}
+INSTRUMENTS = {
+    "scripts/profile_training.py": "times DeploymentBatch's step, reset and observe in a run",
+    "scripts/bench_env.py": "times every compiled function the batch module calls",
+    "scripts/bench_physics.py": "counts the mass-matrix assemblies by caller (no JIT)",
+}
+"""Measurement tools that wrap a library function for the duration of a measurement and put it
+back: the library has no timing hooks, and they change no result.  Nothing else may assign."""
+
+
+def _module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _project_imports(path: Path):
+    """(node, source module, imported name, local name) of every import of a project module
+    (or of a name from one) in the file, at any depth."""
+    module = _module_name(path)
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = module.split(".")[: -node.level + (1 if path.name == "__init__.py" else 0)]
+                src = ".".join(base + ([node.module] if node.module else []))
+            else:
+                src = node.module or ""
+            if src.split(".")[0] in PROJECT:
+                for a in node.names:
+                    yield node, src, a.name, a.asname or a.name
+        elif isinstance(node, ast.Import):
+            for a in node.names:
+                if a.name.split(".")[0] in PROJECT:
+                    yield node, a.name, None, a.asname or a.name.split(".")[0]
+
+
+def test_nothing_imports_a_private_name_of_another_module():
+    """No ``from m import _x``, ``import m._x`` or ``m._x`` on an imported project module: a
+    module's _-prefixed names are its own (a package may import its own private modules)."""
+    found = []
+    for path in SCANNED:
+        module = _module_name(path)
+        modules = {}
+        for node, src, name, local in _project_imports(path):
+            where = f"{path.relative_to(ROOT)}:{node.lineno}"
+            dotted = src.split(".") + ([name] if name else [])
+            for i, part in enumerate(dotted):
+                if part.startswith("_") and not part.startswith("__"):
+                    owner = ".".join(dotted[:i])  # the package or module that holds it
+                    if owner != module:
+                        found.append(f"{where} {'.'.join(dotted[: i + 1])}")
+            stem = f"{src}.{name}".replace(".", "/")
+            if name is None or f"{stem}.py" in _FILES or f"{stem}/__init__.py" in _FILES:
+                modules[local] = src if name is None else f"{src}.{name}"  # a module
+        for node in ast.walk(ast.parse(path.read_text())):
+            if (
+                isinstance(node, ast.Attribute)
+                and isinstance(node.value, ast.Name)
+                and node.value.id in modules
+                and node.attr.startswith("_")
+                and not node.attr.startswith("__")
+            ):
+                found.append(f"{path.relative_to(ROOT)}:{node.lineno} {node.value.id}.{node.attr}")
+    assert not found, found
+
+
+def _root_name(node):
+    while isinstance(node, ast.Attribute):
+        node = node.value
+    return node.id if isinstance(node, ast.Name) else None
+
+
+def test_no_module_assigns_another_modules_attribute():
+    """Outside the tests no code sets, deletes or setattr()s an attribute of an imported
+    project module or of a name imported from one (a class, a function): an experiment takes
+    the library's parameters (a training-scenario source, ...) instead of replacing its parts.
+    Third-party configuration hooks (``numba.config.CACHE_DIR``, ``threading.excepthook``) are
+    those libraries' documented interfaces and not scanned."""
+    found = []
+    for path in SCANNED:
+        rel = str(path.relative_to(ROOT))
+        imported = {local for _, _, _, local in _project_imports(path)}
+        for node in ast.walk(ast.parse(path.read_text())):
+            targets = []
+            if isinstance(node, ast.Assign):
+                targets = node.targets
+            elif isinstance(node, ast.AugAssign | ast.AnnAssign):
+                targets = [node.target]
+            elif isinstance(node, ast.Delete):
+                targets = node.targets
+            elif (
+                isinstance(node, ast.Call)
+                and isinstance(node.func, ast.Name)
+                and node.func.id in ("setattr", "delattr")
+                and node.args
+            ):
+                targets = [ast.Attribute(value=node.args[0], attr="?")]
+            for t in targets:
+                for tt in t.elts if isinstance(t, ast.Tuple | ast.List) else [t]:
+                    if isinstance(tt, ast.Attribute) and _root_name(tt) in imported:
+                        found.append(f"{rel}:{node.lineno} {ast.unparse(tt)}")
+        if rel in INSTRUMENTS:
+            assert any(f.startswith(rel) for f in found), f"{rel} no longer assigns: drop it"
+            found = [f for f in found if not f.startswith(rel)]
+    assert not found, found

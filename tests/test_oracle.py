@@ -258,7 +258,7 @@ def test_lock_impulse_against_oracle_mass_matrix(configuration, seating):
     against the projection u+ = C (C^T M C)^-1 C^T M u- formed with the oracle's M: C keeps
     u1..u6, u8, u10 and, unless the wing is seated (MODEL.md, stiff-wing locks), u7."""
     from deploy_env.physics.constraints import FREE
-    from deploy_env.physics.integrator import METRIC, _apply_event, new_metrics
+    from deploy_env.physics.integrator import METRIC, apply_event, new_metrics
 
     params = make_params(configuration, False, wing_seating=seating)
     packed = params.pack()
@@ -273,7 +273,7 @@ def test_lock_impulse_against_oracle_mass_matrix(configuration, seating):
         impulse = m_or @ (u_plus - u_minus)
         met = new_metrics()
         mode = np.array([FREE, FREE, 0], np.int64)
-        _apply_event(0, x, 0.0, packed, wind_vector(mean=wind), mode, False, met)
+        apply_event(0, x, 0.0, packed, wind_vector(mean=wind), mode, False, met)
         assert x[19] == 0.0 and (x[17] == 0.0) == seating
         assert _rel_err(x[11:21], u_plus)[0] < 1e-9
         assert abs(met[METRIC.I_B] - impulse[8]) <= 1e-9 * abs(impulse[8])

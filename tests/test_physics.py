@@ -33,8 +33,8 @@ from deploy_env.physics.dynamics import (
 from deploy_env.physics.geometry import CONFIGURATIONS, hinge_axis, stowed_frame
 from deploy_env.physics.integrator import (
     METRIC,
-    _apply_event,
     advance,
+    apply_event,
     default_substep,
     derivative,
     derivative_batch,
@@ -348,7 +348,7 @@ def _apply(p, x, mode, action):
     met = new_metrics()
     kind, k = action
     if kind == "event":
-        _apply_event(k, x, 0.1, P, ZERO_WIND, mode, p.rigid, met)
+        apply_event(k, x, 0.1, P, ZERO_WIND, mode, p.rigid, met)
     else:
         set_transmission(x, 0.1, P, ZERO_WIND, mode, met, True)
     return mode, met
@@ -475,7 +475,7 @@ def test_lock_impulse_of_a_deployment(k, gamma):
     assert abs(x[9 + wing] - p.gamma0) < 1e-14
     xm = x.copy()
     W = wind_vector(mean=(0.0, 10.0, 0.0))
-    _apply_event(wing, x, t, P, W, mode, p.rigid, met)
+    apply_event(wing, x, t, P, W, mode, p.rigid, met)
     jumps = [_p9(x, P, i) - _p9(xm, P, i) for i in range(2)]
     reported = [met[METRIC.I_B], met[METRIC.I_C]]
     if gamma == 120.0:  # coupled at the lock: both wings lock in one event

@@ -7,6 +7,12 @@ import numpy as np
 import pytest
 
 from agents.scenarios.corners import CORNER, STRONG_CORNER, WindCorner
+from agents.scenarios.seeds import EPISODE_STREAMS
+from agents.training.sources import SOURCES, CornerMixture, FailureReplay, FixedPool
+from deploy_env.envs.batch import make_config
+from deploy_env.envs.sb3 import WingDeploySB3VecEnv
+from deploy_env.envs.sources import DISTRIBUTION
+from deploy_env.streams import EpisodeStreams
 from deploy_env.wind.distribution import WindDistribution
 
 
@@ -48,3 +54,186 @@ def test_a_corner_outside_the_wind_bounds_is_refused():
         WindCorner(backwind=(0.0, 15.0), sidewind=(16.5, 1e6))
     with pytest.raises(ValueError, match="backwind"):
         WindCorner(backwind=(15.0, 0.0), sidewind=(16.5, 18.0))
+
+
+# ---- the training-scenario sources ---------------------------------------------------------------
+CFG = make_config()
+GUSTY = make_config(wind={"gust": True, "turbulence": True})
+
+
+def episodes(source, n, cfg=CFG, start=0):
+    return [source.episode(0, np.random.default_rng(start + k), cfg)[1] for k in range(n)]
+
+
+def test_every_source_has_its_declared_stream():
+    streams = {}
+    for name, src in SOURCES.items():
+        assert src.name == name
+        if src.stream is not None:
+            assert EPISODE_STREAMS[name] == src.stream
+            streams[src.stream] = name
+    assert set(streams.values()) == set(EPISODE_STREAMS) and DISTRIBUTION.stream is None
+
+
+def test_the_default_source_draws_what_the_distribution_draws():
+    for k in range(20):
+        streams, scen = DISTRIBUTION.episode(3, np.random.default_rng(k), GUSTY)
+        assert streams.entropy == EpisodeStreams(np.random.default_rng(k)).entropy
+        plain = GUSTY.wind.sample(np.random.default_rng(k))
+        np.testing.assert_array_equal(scen["wind"], plain["wind"])
+        np.testing.assert_array_equal(scen["gust"]["peak"], plain["gust"]["peak"])
+        assert scen["turbulence"] == plain["turbulence"]
+    with pytest.raises(ValueError, match="source must be None or a"):
+        WingDeploySB3VecEnv(num_envs=1, source="corner")
+
+
+def test_corner_weight_backwind_and_sidewind_ranges():
+    src = CornerMixture(0.3, WindCorner((0.0, 15.0), (16.5, 18.0)))
+    winds = np.array([d["wind"] for d in episodes(src, 4000)])
+    plain = np.array([d["wind"] for d in episodes(DISTRIBUTION, 4000)])
+    moved = np.any(winds != plain, axis=1)
+    # the redrawn ones lie in the corner, on both sides; the others are the plain draws
+    assert np.all((winds[moved, 0] >= 0.0) & (winds[moved, 0] <= 15.0))
+    assert np.all((np.abs(winds[moved, 1]) >= 16.5) & (np.abs(winds[moved, 1]) <= 18.0))
+    assert 0.4 < np.mean(winds[moved, 1] > 0) < 0.6
+    np.testing.assert_array_equal(winds[moved, 2], plain[moved, 2])
+    p = moved.mean()
+    assert abs(p - 0.3) < 4 * np.sqrt(0.3 * 0.7 / 4000), p
+    again = np.array([d["wind"] for d in episodes(src, 4000)])  # reproducible
+    np.testing.assert_array_equal(again, winds)
+
+
+def test_corner_weight_zero_is_the_plain_draws_and_the_redraw_leaves_gust_and_turbulence():
+    for weight in (0.0, 1.0):
+        src = CornerMixture(weight)
+        for a, b in zip(episodes(src, 50, GUSTY), episodes(DISTRIBUTION, 50, GUSTY), strict=True):
+            if weight == 0.0:
+                np.testing.assert_array_equal(a["wind"], b["wind"])
+            else:
+                assert abs(a["wind"][1]) >= 16.5
+            np.testing.assert_array_equal(a["gust"]["peak"], b["gust"]["peak"])
+            assert a["turbulence"] == b["turbulence"]
+
+
+def test_fifo_buffer_and_replay_fraction():
+    replay = FailureReplay(fraction=0.25, size=3)
+    for slot, entropy in enumerate((11, 12, 13, 14)):
+        replay.entropy[slot], replay.replayed[slot] = entropy, False
+        replay.episode_end(slot, success=False)
+    assert list(replay.buffer) == [12, 13, 14]  # the oldest left first
+    replay.entropy[9], replay.replayed[9] = 12, True
+    replay.episode_end(9, success=False)  # a replayed failure stays, now the newest
+    assert list(replay.buffer) == [13, 14, 12]
+    n = 4000
+    picks = [replay.choose(EpisodeStreams(np.random.default_rng(k))) for k in range(n)]
+    p = np.mean([r for _, r in picks])
+    assert abs(p - 0.25) < 4 * np.sqrt(0.25 * 0.75 / n), p
+    assert {e for e, r in picks if r} == {12, 13, 14}
+    assert all(e not in (12, 13, 14) for e, r in picks if not r)
+    # an empty buffer never replays, whatever the fraction
+    empty = FailureReplay(fraction=1.0, size=3)
+    assert not any(empty.choose(EpisodeStreams(np.random.default_rng(k)))[1] for k in range(50))
+    # a slot this source never started is not recorded
+    empty.episode_end(5, success=False)
+    assert not empty.buffer
+
+
+def test_a_replayed_deployment_is_the_failed_one_exactly():
+    replay = FailureReplay(fraction=1.0, size=10)
+    venv = WingDeploySB3VecEnv(num_envs=2, source=replay, wind={"gust": True, "turbulence": True})
+    venv.seed(3)
+    venv.reset()
+    failed = venv.batch.scenarios[0]
+    w_failed = venv.batch.W[0].copy()
+    replay.episode_end(0, success=False)  # slot 0's deployment failed: it enters the buffer
+    assert list(replay.buffer) == [replay.entropy[0]]
+    venv.batch.reset_one(1, venv.rngs[1], {})
+    assert replay.replayed[1]
+    again = venv.batch.scenarios[1]
+    for key in failed:
+        a, b = again[key], failed[key]
+        for k in a if isinstance(a, dict) else [None]:
+            x, y = (a[k], b[k]) if k is not None else (a, b)
+            np.testing.assert_array_equal(np.asarray(x), np.asarray(y), err_msg=f"{key} {k}")
+    np.testing.assert_array_equal(venv.batch.W[1], w_failed)  # the turbulence samples too
+    replay.episode_end(1, success=True)  # it completes when replayed: it leaves the buffer
+    assert not replay.buffer and replay.counts["learned"] == 1
+
+
+def test_a_fixed_pool_episode_is_the_evaluation_of_its_scenario():
+    from agents.evaluation import evaluate, scenario_options
+    from agents.policies.fixed_gamma import FixedGamma
+    from agents.training import distill
+    from deploy_env.envs.batch import DeploymentBatch, validate_options
+
+    pool = distill.pool_scenarios(3, 3)
+    src = FixedPool(pool)
+    venv = WingDeploySB3VecEnv(num_envs=1, source=src, randomize=True)
+    venv.seed(0)
+    venv.reset()
+    seen = set()
+    for _ in range(6):
+        j = src.current[0]
+        seen.add(j)
+        (rec,) = evaluate(FixedGamma(60.0), [pool[j]], {"randomize": True})
+        ref = DeploymentBatch(venv.config, 1)
+        opts = validate_options(scenario_options(pool[j]), venv.config)
+        ref.reset_one(0, np.random.default_rng(pool[j]["seed"]), opts)
+        for name in ("X", "P", "W", "DT", "VBND"):
+            np.testing.assert_array_equal(getattr(venv.batch, name), getattr(ref, name), name)
+        assert venv.batch.scenarios[0]["launch_speed"] == ref.scenarios[0]["launch_speed"]
+        np.testing.assert_array_equal(venv.batch.scenarios[0]["wind"], pool[j]["wind"])
+        ret, done = 0.0, False
+        policy = FixedGamma(60.0)
+        while not done:
+            action, _ = policy.predict(venv.batch.observe())
+            _, r, d, _ = venv.step(np.asarray(action).reshape(1))
+            ret, done = ret + float(r[0]), bool(d[0])
+        assert ret == pytest.approx(rec["return"], rel=1e-6)  # the VecEnv's float32 rewards
+    assert len(seen) > 1
+    with pytest.raises(ValueError, match="only the winds are pinned"):
+        FixedPool([{"seed": 1, "wind": [0, 0, 0], "launch_speed": 30.0}])
+
+
+# ---- the corner source gives the run the experiment gave when it patched the library (issue 13;
+# the replay's and the corner's runs before and after are compared end to end in issue 27's report)
+def _patched_corner_sample(weight, corner):
+    """scripts/corner_training.py as it was: a replacement of WindDistribution.sample."""
+    plain = WindDistribution.sample
+
+    def sample(self, rng):
+        streams = rng if isinstance(rng, EpisodeStreams) else EpisodeStreams(rng)
+        out = plain(self, streams)
+        g = streams.generator(97)
+        if g.random() < weight:
+            w = np.array(out["wind"], dtype=float)
+            w[0] = g.uniform(*corner.backwind)
+            w[1] = (1.0 if g.random() >= 0.5 else -1.0) * g.uniform(*corner.sidewind)
+            out["wind"] = w
+        return out
+
+    return sample
+
+
+def _run(venv, steps, seed=5):
+    rng = np.random.default_rng(seed)
+    venv.seed(11)
+    out = [venv.reset().copy()]
+    for _ in range(steps):
+        obs, reward, done, _ = venv.step(rng.integers(0, 2, venv.num_envs))
+        out += [obs.copy(), reward.copy(), done.copy()]
+    return out
+
+
+def _same_run(a, b):
+    assert len(a) == len(b)
+    for x, y in zip(a, b, strict=True):
+        np.testing.assert_array_equal(x, y)
+
+
+def test_the_corner_source_is_the_patched_experiment_bit_for_bit(monkeypatch):
+    corner = WindCorner((0.0, 15.0), (16.5, 18.0))
+    new = _run(WingDeploySB3VecEnv(num_envs=4, source=CornerMixture(0.5, corner)), 400)
+    monkeypatch.setattr(WindDistribution, "sample", _patched_corner_sample(0.5, corner))
+    old = _run(WingDeploySB3VecEnv(num_envs=4), 400)
+    _same_run(new, old)

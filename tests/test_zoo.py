@@ -21,10 +21,10 @@ import pytest
 from agents.policies.mirror import MirrorInvariant, MirrorVecNormalize
 from agents.training import zoo
 from agents.training.hyperparams import (
-    _policy_kwargs,
     load_hyperparams,
     mirror_normalization,
     normalize_kwargs,
+    resolve_policy_kwargs,
 )
 from deploy_env.envs.variants import ENV_ID, VARIANTS
 
@@ -36,7 +36,7 @@ def test_zoo_hyperparams_are_train_pys_defaults_with_the_classes():
     yml = load_hyperparams("ppo")
     hp = zoo.zoo_hyperparams("ppo")
     assert mirror_normalization(yml)  # the defaults are the mirror-symmetric ones
-    assert hp["policy_kwargs"] == _policy_kwargs(yml["policy_kwargs"])
+    assert hp["policy_kwargs"] == resolve_policy_kwargs(yml["policy_kwargs"])
     assert hp["policy_kwargs"]["features_extractor_class"] is MirrorInvariant
     assert hp["normalize"] == normalize_kwargs(yml) and "mirror" not in hp["normalize"]
     assert {k: v for k, v in hp.items() if k not in ("policy_kwargs", "normalize")} == {

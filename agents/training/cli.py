@@ -491,15 +491,17 @@ def report(result: dict, args) -> None:
             )
 
 
-def main(argv=None, on_validate=None) -> dict:
+def main(argv=None, on_validate=None, source=None) -> dict:
     """Run train.py with ``argv``; ``on_validate(entry)`` is called after each validation
-    (scripts/tune.py prunes trials there).  Returns the results (and the ``model``)."""
+    (scripts/tune.py prunes trials there); ``source``: where each training episode's scenario
+    comes from (:mod:`agents.training.sources`; None: the variant's distribution, as train.py
+    trains).  Returns the results (and the ``model``)."""
     with sigterm_as_interrupt():
         args, hp, _ = resolve_args(argv)
         t0 = time.perf_counter()
         cpu0 = time.process_time()
         try:
-            info = train(args, hp, make_config(args, hp), on_validate)
+            info = train(args, hp, make_config(args, hp), on_validate, source)
         except (FileNotFoundError, ValueError) as e:
             print(f"train.py: error: {e}", file=sys.stderr)
             raise SystemExit(2) from None

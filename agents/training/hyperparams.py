@@ -104,7 +104,7 @@ def _schedule(value):
     return value
 
 
-def _policy_kwargs(value):
+def resolve_policy_kwargs(value):
     if isinstance(value, str):
         import torch.nn as nn
 
@@ -122,7 +122,7 @@ def algo_kwargs(hyperparams: dict) -> dict:
         if key in kw:
             kw[key] = _schedule(kw[key])
     if "policy_kwargs" in kw:
-        kw["policy_kwargs"] = _policy_kwargs(kw["policy_kwargs"])
+        kw["policy_kwargs"] = resolve_policy_kwargs(kw["policy_kwargs"])
     return kw
 
 
@@ -274,7 +274,7 @@ def check_mirror_invariance(hp: dict, source: str = "hyperparameters") -> None:
     needs normalize's ``mirror``: True (plain statistics would break its invariance)."""
     from agents.policies.mirror import MirrorInvariant
 
-    pk = _policy_kwargs(hp.get("policy_kwargs"))
+    pk = resolve_policy_kwargs(hp.get("policy_kwargs"))
     normalized = normalize_kwargs(hp) is not None
     if pk.get("features_extractor_class") is MirrorInvariant and normalized:
         if not mirror_normalization(hp):

@@ -114,12 +114,17 @@ def seed_record(args) -> dict:
 
 
 # ------------------------------------------------------------------------------ environments
-def make_train_env(n_envs: int, hp: dict, env_kwargs: dict, vecnorm_path: Path | None = None):
+def make_train_env(
+    n_envs: int, hp: dict, env_kwargs: dict, vecnorm_path: Path | None = None, source=None
+):
+    """The training environments: (the SB3 VecEnv, it wrapped in VecMonitor and VecNormalize).
+    ``source``: where each training episode's scenario comes from (:mod:`agents.training.sources`;
+    None: the environment's wind distribution)."""
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
     from deploy_env.envs.sb3 import WingDeploySB3VecEnv
 
-    base = WingDeploySB3VecEnv(num_envs=n_envs, **env_kwargs)
+    base = WingDeploySB3VecEnv(num_envs=n_envs, source=source, **env_kwargs)
     venv = VecMonitor(base)
     nk = normalize_kwargs(hp)
     if vecnorm_path is not None:  # its class (VecNormalize or MirrorVecNormalize) is saved
@@ -213,9 +218,10 @@ def clear_run(out: Path) -> None:
             p.unlink()
 
 
-def train(args, hp, config: dict, on_validate=None) -> dict:
+def train(args, hp, config: dict, on_validate=None, source=None) -> dict:
     """Train (or resume) into ``args.out``; ``config`` is written once every input is
-    checked (a failed --resume changes no file)."""
+    checked (a failed --resume changes no file).  ``source``: the training environment's
+    scenario source (:func:`make_train_env`)."""
     import torch
 
     torch.set_num_threads(args.threads)
@@ -229,7 +235,7 @@ def train(args, hp, config: dict, on_validate=None) -> dict:
         resume_dir, state = resume
         vn_path = resume_dir / VECNORM_FILE
         base_env, venv = make_train_env(
-            args.n_envs, hp, train_kwargs, vn_path if vn_path.is_file() else None
+            args.n_envs, hp, train_kwargs, vn_path if vn_path.is_file() else None, source
         )
         model = load_model(resume_dir / MODEL_FILE, args.algo, env=venv)
         if args.algo in OFF_POLICY and (resume_dir / "replay_buffer.pkl").is_file():
@@ -247,7 +253,7 @@ def train(args, hp, config: dict, on_validate=None) -> dict:
         print(f"resuming {out} from {resume_dir.name} (num_timesteps {model.num_timesteps})")
     else:
         state = None
-        base_env, venv = make_train_env(args.n_envs, hp, train_kwargs)
+        base_env, venv = make_train_env(args.n_envs, hp, train_kwargs, source=source)
         model = make_model(args.algo, venv, hp, seed=args.seed)
         resume_step = None
     val = validation_scenarios(args.val_episodes, args.variant)

@@ -29,11 +29,11 @@ import os
 import sys
 
 from agents.training.hyperparams import (
-    _policy_kwargs,
     check_hyperparams,
     load_hyperparams,
     mirror_normalization,
     normalize_kwargs,
+    resolve_policy_kwargs,
 )
 from deploy_env.envs.variants import VARIANTS
 
@@ -49,7 +49,7 @@ def zoo_hyperparams(algo: str = "ppo", path: str | os.PathLike | None = None) ->
     check_hyperparams(algo, hp, source=str(path or f"{algo}.yml"))
     out = {k: v for k, v in hp.items() if k != "normalize_kwargs"}
     if "policy_kwargs" in hp:
-        out["policy_kwargs"] = _policy_kwargs(hp["policy_kwargs"])
+        out["policy_kwargs"] = resolve_policy_kwargs(hp["policy_kwargs"])
     nk = normalize_kwargs(hp)
     out["normalize"] = False if nk is None else nk
     return out

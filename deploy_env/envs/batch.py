@@ -24,7 +24,8 @@ from deploy_env.envs.config import (  # noqa: F401  (make_config, validate_optio
 )
 from deploy_env.envs.observation import NOISE_ROWS, noise_std, observe_one
 from deploy_env.envs.reward import FAILURES, NPREV, TASK, reward_and_end, task_constants
-from deploy_env.envs.streams import STREAM_RANDOMIZE, STREAM_SENSOR_NOISE, EpisodeStreams
+from deploy_env.envs.sources import check_source
+from deploy_env.envs.streams import STREAM_RANDOMIZE, STREAM_SENSOR_NOISE
 from deploy_env.physics.cache import NCACHE
 from deploy_env.physics.constraints import FREE, LOCK, MODE_ENGAGED
 from deploy_env.physics.integrator import (
@@ -171,13 +172,17 @@ def use_parallel_kernel(parallel: bool) -> bool:
 
 
 class DeploymentBatch:
-    """N deployments as arrays; ``step`` advances all active ones by one control interval."""
+    """N deployments as arrays; ``step`` advances all active ones by one control interval.
 
-    def __init__(self, config: TaskConfig, n: int, parallel: bool = False):
+    ``source``: where each episode's scenario comes from (:mod:`deploy_env.envs.sources`;
+    None: the config's wind distribution)."""
+
+    def __init__(self, config: TaskConfig, n: int, parallel: bool = False, source=None):
         n = checks.integer("num_envs", n, 1)
         self.config = config
         self.n = int(n)
         self.parallel = use_parallel_kernel(parallel)
+        self.source = check_source(source)
         self.base_P = config.params.pack()
         nw = wind_width(config.deadline + 2 * config.control_dt, config.turbulence_dt)
         self.X = np.zeros((n, NX))
@@ -210,8 +215,9 @@ class DeploymentBatch:
     # ---- reset
     def reset_one(self, i: int, rng: np.random.Generator, options: dict) -> None:
         cfg = self.config
-        streams = EpisodeStreams(rng)  # one draw from rng; each random part has its own child
-        scen = cfg.wind.sample(streams)
+        # one draw from rng (each random part has its own child stream), the winds from the
+        # source (by default the config's distribution: cfg.wind.sample(streams))
+        streams, scen = self.source.episode(i, rng, cfg)
         if cfg.randomize:
             extra = streams.generator(STREAM_RANDOMIZE).random(len(RANDOMIZE_DEFAULTS))
         quantities = {
@@ -389,7 +395,8 @@ class DeploymentBatch:
         return self.step_info(i) | {"scenario": public_scenario(self.scenarios[i])}
 
     def final_info(self, i: int, success: bool, failure_code: int) -> dict:
-        """The end info of an episode (keys ``FINAL_INFO_KEYS``)."""
+        """The end info of an episode (keys ``FINAL_INFO_KEYS``); the source is told the end."""
+        self.source.episode_end(i, bool(success))
         met = self.MET[i]
         values = (
             bool(success),

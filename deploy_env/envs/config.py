@@ -287,6 +287,17 @@ def _randomize(randomize, rigid: bool) -> dict:
     return out
 
 
+def known_arguments(kwargs: dict) -> dict:
+    """``kwargs`` if every key is an environment argument (``ARGUMENTS``), else a TypeError
+    naming the unknown ones (as a Python call with an unexpected keyword does)."""
+    unknown = set(kwargs) - set(ARGUMENTS)
+    if unknown:
+        raise TypeError(
+            f"unknown argument(s) {sorted(unknown)}; WingDeploy-v2 takes {list(ARGUMENTS)}"
+        )
+    return kwargs
+
+
 def make_config(
     configuration=None,
     stiffness=None,

@@ -17,21 +17,26 @@ import numpy as np
 from stable_baselines3.common.vec_env import VecEnv
 
 from deploy_env import checks
-from deploy_env.envs.vector import _BatchRunner, check_batch_actions
+from deploy_env.envs.vector import BatchRunner, check_batch_actions
 from deploy_env.envs.wing_deploy import check_seed
 
 
-class WingDeploySB3VecEnv(_BatchRunner, VecEnv):
-    """A ``stable_baselines3`` VecEnv over the batched deployment (SAME_STEP autoreset)."""
+class WingDeploySB3VecEnv(BatchRunner, VecEnv):
+    """A ``stable_baselines3`` VecEnv over the batched deployment (SAME_STEP autoreset).
+
+    ``source``: where each episode's scenario comes from (:mod:`deploy_env.envs.sources`;
+    default the environment's wind distribution); train.py's training sources
+    (:mod:`agents.training.sources`) come in here."""
 
     def __init__(
         self,
         num_envs: int = 1,
         max_episode_steps: int | None = None,
         parallel: bool = False,
+        source=None,
         **kwargs: Any,
     ):
-        self._setup(num_envs, kwargs, max_episode_steps, parallel)
+        self._setup(num_envs, kwargs, max_episode_steps, parallel, source)
         self.render_mode = None
         VecEnv.__init__(self, self.n, self.single_observation_space, self.single_action_space)
         self._actions = None

@@ -25,9 +25,15 @@ from numba import njit
 
 from deploy_env import checks
 from deploy_env.envs.batch import STEP_INFO_KEYS, DeploymentBatch
-from deploy_env.envs.config import make_config, public_scenario, safety_steps, validate_options
+from deploy_env.envs.config import (
+    known_arguments,
+    make_config,
+    public_scenario,
+    safety_steps,
+    validate_options,
+)
 from deploy_env.envs.observation import OBS_BOUND
-from deploy_env.envs.wing_deploy import _known_kwargs, check_render_mode, check_seed
+from deploy_env.envs.wing_deploy import check_render_mode, check_seed
 from deploy_env.physics.constraints import LOCK, MODE_ENGAGED
 from deploy_env.physics.kinematics import euler_321
 from deploy_env.physics.state import NU, SPEED, STATE
@@ -60,13 +66,15 @@ def roll_deg(X: np.ndarray) -> np.ndarray:
     return np.degrees(_roll_rad(X, np.empty(X.shape[0])))
 
 
-class _BatchRunner:
-    """Seeding, resets and info building shared by the two vector environments."""
+class BatchRunner:
+    """Seeding, resets and info building shared by the two vector environments
+    (:class:`WingDeployVectorEnv` and :class:`~deploy_env.envs.sb3.WingDeploySB3VecEnv`): a
+    mixin, not an environment."""
 
-    def _setup(self, num_envs, kwargs, max_episode_steps, parallel=False):
+    def _setup(self, num_envs, kwargs, max_episode_steps, parallel=False, source=None):
         num_envs = checks.integer("num_envs", num_envs, 1, 100_000)
-        self.config = make_config(**_known_kwargs(kwargs))
-        self.batch = DeploymentBatch(self.config, num_envs, parallel=parallel)
+        self.config = make_config(**known_arguments(kwargs))
+        self.batch = DeploymentBatch(self.config, num_envs, parallel=parallel, source=source)
         self.n = num_envs
         self.max_episode_steps = safety_steps(self.config, max_episode_steps)
         self.rngs: list[np.random.Generator | None] = [None] * num_envs
@@ -121,14 +129,16 @@ class _BatchRunner:
         return infos
 
 
-class WingDeployVectorEnv(_BatchRunner, VectorEnv):
+class WingDeployVectorEnv(BatchRunner, VectorEnv):
     """N deployments stepped together; see :class:`~deploy_env.envs.wing_deploy.WingDeployEnv` for the task.
 
     Extra arguments: ``num_envs``, ``autoreset_mode`` (``AutoresetMode.NEXT_STEP`` default, or
     ``SAME_STEP``: the final observation and info are in ``info["final_obs"]`` /
     ``info["final_info"]``), ``max_episode_steps`` (truncation safety net), ``parallel``
     (numba ``prange`` over sub-environments, the same data bit for bit; off by default: faster
-    on idle cores, much slower on busy ones, see :func:`~deploy_env.envs.batch.use_parallel_kernel`).
+    on idle cores, much slower on busy ones, see :func:`~deploy_env.envs.batch.use_parallel_kernel`),
+    ``source`` (where each episode's scenario comes from, :mod:`deploy_env.envs.sources`;
+    default the environment's wind distribution).
     """
 
     metadata = {
@@ -144,9 +154,10 @@ class WingDeployVectorEnv(_BatchRunner, VectorEnv):
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         max_episode_steps: int | None = None,
         parallel: bool = False,
+        source=None,
         **kwargs: Any,
     ):
-        self._setup(num_envs, kwargs, max_episode_steps, parallel)
+        self._setup(num_envs, kwargs, max_episode_steps, parallel, source)
         self.num_envs = self.n
         modes = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
         try:

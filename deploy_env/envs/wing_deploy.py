@@ -10,7 +10,7 @@ from gymnasium import spaces
 
 from deploy_env import checks
 from deploy_env.envs.batch import DeploymentBatch
-from deploy_env.envs.config import ARGUMENTS, make_config, safety_steps, validate_options
+from deploy_env.envs.config import known_arguments, make_config, safety_steps, validate_options
 from deploy_env.envs.observation import OBS_BOUND, OBS_PRIVILEGED, OBS_SENSORS
 
 
@@ -203,7 +203,9 @@ class WingDeployEnv(gym.Env):
     a factor in [0, 10]; "avionics" only), ``reward_weights``, ``deadline`` (s),
     ``control_dt`` (s), ``roll_limit_deg``, ``launch_speed`` (m/s), ``randomize`` (True, a list
     of names, or a dict name -> (lo, hi)), ``params`` (an
-    :class:`~deploy_env.physics.params.AircraftParams`), ``render_mode`` ("rgb_array").
+    :class:`~deploy_env.physics.params.AircraftParams`), ``render_mode`` ("rgb_array"),
+    ``source`` (where each episode's winds come from, a
+    :class:`~deploy_env.envs.sources.ScenarioSource`; default the ``wind`` distribution).
     Numbers are checked by :mod:`deploy_env.checks`: a bool or a string is not a number.
 
     ``params`` is the whole aircraft; ``configuration`` and ``stiffness`` are shorthands for two
@@ -236,13 +238,13 @@ class WingDeployEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
 
-    def __init__(self, render_mode: str | None = None, **kwargs: Any):
-        self.config = make_config(**_known_kwargs(kwargs))
+    def __init__(self, render_mode: str | None = None, source=None, **kwargs: Any):
+        self.config = make_config(**known_arguments(kwargs))
         self.render_mode = check_render_mode(render_mode, self.metadata["render_modes"])
         self.action_space = spaces.Discrete(2)
         dim = self.config.obs_dim
         self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, (dim,), dtype=np.float32)
-        self._batch = DeploymentBatch(self.config, 1, parallel=False)
+        self._batch = DeploymentBatch(self.config, 1, parallel=False, source=source)
         self.max_episode_steps = safety_steps(self.config)
         self._needs_reset = True
         self._ended = False
@@ -291,12 +293,3 @@ class WingDeployEnv(gym.Env):
 
 
 OBSERVATION_TABLE = OBS_SENSORS + OBS_PRIVILEGED
-
-
-def _known_kwargs(kwargs: dict) -> dict:
-    unknown = set(kwargs) - set(ARGUMENTS)
-    if unknown:
-        raise TypeError(
-            f"unknown argument(s) {sorted(unknown)}; WingDeploy-v2 takes {list(ARGUMENTS)}"
-        )
-    return kwargs

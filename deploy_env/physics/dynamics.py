@@ -16,7 +16,7 @@ import numpy as np
 from numba import njit, prange
 
 from deploy_env.physics.aero import fuselage_aero, wing_aero
-from deploy_env.physics.kinematics import _cross, dcm_from_quaternion, wing_frames
+from deploy_env.physics.kinematics import cross3, dcm_from_quaternion, wing_frames
 from deploy_env.physics.params import PARAM
 from deploy_env.physics.state import NU, NX, SPEED, STATE
 from deploy_env.wind.field import wind_at
@@ -81,7 +81,7 @@ def mass_matrix_and_forces_into(x, t, P, W, M, f):
 
     # ---- fuselage A: M = diag(m, m, m, I1, I2, I3); velocity terms of F*; gravity
     mA = P[PARAM.M_A]
-    _cross(w, v, wxv)
+    cross3(w, v, wxv)
     for i in range(3):
         M[i, i] = mA
         M[3 + i, 3 + i] = P[PARAM.IA + i]
@@ -114,8 +114,8 @@ def mass_matrix_and_forces_into(x, t, P, W, M, f):
                     + CB[i, 2] * P[PARAM.IW + 2] * CB[j, 2]
                 )
                 IB[j, i] = IB[i, j]
-        _cross(lam, d, t1)  # partial velocity of B* for u9: lambda x d
-        _cross(eta, d, t2)  # for u7: eta x d
+        cross3(lam, d, t1)  # partial velocity of B* for u9: lambda x d
+        cross3(eta, d, t2)  # for u7: eta x d
         # M += m V_r . V_s + W_r . I W_s over the wing's non-zero columns (0..5, ie, ih):
         # V = [I | e_j x r | eta x d | lambda x d], W = [0 | I | eta | lambda]
         for i in range(3):
@@ -175,21 +175,21 @@ def mass_matrix_and_forces_into(x, t, P, W, M, f):
         # velocity terms of the acceleration of B* and the angular acceleration of B:
         # a = w x v + w x (w x r) + 2 w x (wrel x d) + wrel x (wrel x d) + u7 u9 (lam x eta) x d
         # alpha = u7 u9 (lam x eta) + w x wrel
-        _cross(lam, eta, t1)
-        _cross(w, wrel, t2)
+        cross3(lam, eta, t1)
+        cross3(w, wrel, t2)
         for i in range(3):
             al_nl[i] = ue * uh * t1[i] + t2[i]
             t1[i] *= ue * uh
-        _cross(t1, d, a_nl)
-        _cross(wrel, d, t1)  # wrel x d
-        _cross(w, t1, t2)
+        cross3(t1, d, a_nl)
+        cross3(wrel, d, t1)  # wrel x d
+        cross3(w, t1, t2)
         for i in range(3):
             a_nl[i] += 2.0 * t2[i] + wxv[i]
-        _cross(wrel, t1, t2)
+        cross3(wrel, t1, t2)
         for i in range(3):
             a_nl[i] += t2[i]
-        _cross(w, r, t1)
-        _cross(w, t1, t2)
+        cross3(w, r, t1)
+        cross3(w, t1, t2)
         for i in range(3):
             a_nl[i] += t2[i]
             F[i] = mW * (gA[i] - a_nl[i])
@@ -198,7 +198,7 @@ def mass_matrix_and_forces_into(x, t, P, W, M, f):
             t1[i] = w[i] + wrel[i]
         for i in range(3):
             t2[i] = IB[i, 0] * t1[0] + IB[i, 1] * t1[1] + IB[i, 2] * t1[2]
-        _cross(t1, t2, T)
+        cross3(t1, t2, T)
         for i in range(3):
             T[i] = -(T[i] + IB[i, 0] * al_nl[0] + IB[i, 1] * al_nl[1] + IB[i, 2] * al_nl[2])
         _add_wrench(f, wing, lam, eta, r, d, F, T)

@@ -258,14 +258,14 @@ def event_function(k, x, t, P, W, mode, rigid, sched, cache=None):
 
 
 @njit(cache=True)
-def _all_events(x, t, P, W, mode, rigid, sched, g, cache):
+def all_events(x, t, P, W, mode, rigid, sched, g, cache):
     """Every event function at (x, t) into g (the assembly ``cache`` of (x, t) shared)."""
     for k in range(NE):
         g[k] = event_function(k, x, t, P, W, mode, rigid, sched, cache)
 
 
 @njit(cache=True)
-def _angle_event_rate(k, x):
+def angle_event_rate(k, x):
     """d/dt of the hinge-angle event function k at x: u_i for LOCK (q_i - gamma0), -u_i for
     STOP (-q_i - STOP_TOL); 0 for the other events."""
     if k < EV_STOP:
@@ -279,7 +279,7 @@ def _angle_event_rate(k, x):
 def _locate(k, x, t, h, ga, gb, P, W, mode, rigid, sched, turn, k1):
     """Illinois regula falsi for the crossing of event k in (0, h]; returns the right end.
 
-    ``turn``: the function is minus the rate of hinge-angle event k (``_angle_event_rate``),
+    ``turn``: the function is minus the rate of hinge-angle event k (``angle_event_rate``),
     whose crossing is the turning point (maximum) of that event function.  ``k1``: x'(x, t),
     the first stage of every partial step."""
     a = 0.0
@@ -300,7 +300,7 @@ def _locate(k, x, t, h, ga, gb, P, W, mode, rigid, sched, turn, k1):
         c = min(max(c, a + 0.5 * TIME_TOL), b - 0.5 * TIME_TOL)
         rk4_from_k1(x, t, c, P, W, mode, rigid, k1, y)
         if turn:
-            fc = -_angle_event_rate(k, y)
+            fc = -angle_event_rate(k, y)
         else:
             fc = event_function(k, y, t + c, P, W, mode, rigid, sched, at_y)
         if fc >= 0.0:
@@ -330,8 +330,8 @@ def _hidden_angle_crossing(k, x, xn, t, h, g0k, P, W, mode, rigid, sched, k1):
     wing = k - EV_LOCK if k < EV_STOP else k - EV_STOP
     if mode[wing] != FREE:
         return -1.0
-    r0 = _angle_event_rate(k, x)
-    r1 = _angle_event_rate(k, xn)
+    r0 = angle_event_rate(k, x)
+    r1 = angle_event_rate(k, xn)
     if not (r0 > 0.0 and r1 < 0.0):
         return -1.0
     # far from the crossing, the turn cannot reach it: over the step the function rises above
@@ -363,7 +363,7 @@ def _earliest_crossing(first, th, x, t, g0, g1, P, W, mode, rigid, sched, k1):
     for _ in range(NE):
         rk4_from_k1(x, t, th, P, W, mode, rigid, k1, y)
         clear(at_y)
-        _all_events(y, t + th, P, W, mode, rigid, sched, g, at_y)
+        all_events(y, t + th, P, W, mode, rigid, sched, g, at_y)
         earlier = False
         for k in range(NE):
             if k != first and g0[k] < 0.0 and g1[k] < 0.0 and g[k] >= 0.0:
@@ -557,7 +557,7 @@ def resolve_contacts(x, t, P, W, mode, rigid, met, cache=None):
 
 
 @njit(cache=True)
-def _apply_event(k, x, t, P, W, mode, rigid, met, cache=None):
+def apply_event(k, x, t, P, W, mode, rigid, met, cache=None):
     """Apply event k at (x, t): the impact, stop, release, engagement or clutch switch, then
     make the contacts consistent."""
     if cache is None:
@@ -627,11 +627,11 @@ def advance(x, mode, met, t, t_end, P, W, dt, sched, cache=None):
         if t_end - t - h < 1e-12:
             h = t_end - t
         if not fresh:
-            _all_events(x, t, P, W, mode, rigid, sched, g0, cache)
+            all_events(x, t, P, W, mode, rigid, sched, g0, cache)
         derivative(x, t, P, W, mode, rigid, k1, cache)
         work = rk4_from_k1(x, t, h, P, W, mode, rigid, k1, xn)
         clear(at_end)
-        _all_events(xn, t + h, P, W, mode, rigid, sched, g1, at_end)
+        all_events(xn, t + h, P, W, mode, rigid, sched, g1, at_end)
         first = -1
         th = h
         for k in range(NE):
@@ -666,7 +666,7 @@ def advance(x, mode, met, t, t_end, P, W, dt, sched, cache=None):
                 met[METRIC.SLIP_ENERGY] += work
             t = t + th
             _track_roll(x, mode, met)
-            _apply_event(first, x, t, P, W, mode, rigid, met, cache)
+            apply_event(first, x, t, P, W, mode, rigid, met, cache)
     return t
 
 

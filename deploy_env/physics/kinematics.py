@@ -15,7 +15,7 @@ from deploy_env.physics.state import STATE
 
 
 @njit(cache=True, inline="always")
-def _cross(a, b, out):
+def cross3(a, b, out):
     out[0] = a[1] * b[2] - a[2] * b[1]
     out[1] = a[2] * b[0] - a[0] * b[2]
     out[2] = a[0] * b[1] - a[1] * b[0]

@@ -30,9 +30,9 @@ from deploy_env.physics.integrator import (
     METRIC,
     NE,
     NO_ANGLE,
-    _angle_event_rate,
-    _apply_event,
     advance,
+    angle_event_rate,
+    apply_event,
     default_substep,
     derivative,
     event_function,
@@ -379,7 +379,7 @@ def _hidden_crossing(sol, k, turn_times, P, W, mode, rigid, sched):
         return event_function(k, sol.sol(tt), tt, P, W, mode, rigid, sched)
 
     def turning(tt):
-        return -_angle_event_rate(k, sol.sol(tt))
+        return -angle_event_rate(k, sol.sol(tt))
 
     times = list(turn_times)
     if sol.status == 1 and len(sol.t) > 1:
@@ -429,7 +429,7 @@ def _reference_segment(
             if g0[k] < 0.0 and mode_now[k - EV_LOCK if k < EV_STOP else k - EV_STOP] == FREE:
 
                 def turn(tt, y, k=k):
-                    return -_angle_event_rate(k, y)
+                    return -angle_event_rate(k, y)
 
                 turn.direction = 1.0
                 turns.append((k, turn))
@@ -483,7 +483,7 @@ def _reference_segment(
             met[METRIC.SLIP_TIME] += t_hi - sol.t[0]
             met[METRIC.SLIP_ENERGY] += P[PARAM.TRANS_KINETIC] * s * _rel_rate_integral(sol, t_hi)
         if hit is not None:
-            _apply_event(hit[0], x, t, P, W, mode, rigid, met)
+            apply_event(hit[0], x, t, P, W, mode, rigid, met)
             times.append(t)
             states.append(x.copy())
             engaged.append(int(mode[MODE_ENGAGED]))
