@@ -273,3 +273,39 @@ def test_no_module_assigns_another_modules_attribute():
             assert any(f.startswith(rel) for f in found), f"{rel} no longer assigns: drop it"
             found = [f for f in found if not f.startswith(rel)]
     assert not found, found
+
+
+# ---- DeploymentBatch's public surface --------------------------------------------------------
+def test_deployment_batch_is_used_through_its_declared_surface():
+    """Outside deploy_env/envs/batch.py (tests aside) the batch module is imported only for
+    its ``__all__`` and a batch is used only through ``DeploymentBatch.SURFACE``, the table of
+    its docstring (a batch is a name ``batch``, ``b`` where DeploymentBatch is imported, or an
+    attribute ``.batch`` / ``._batch``)."""
+    from deploy_env.envs import batch as batch_module
+    from deploy_env.envs.batch import DeploymentBatch
+
+    rows = re.findall(r"^    (``.+?)(?:  |$)", DeploymentBatch.__doc__, re.M)  # first column
+    named = {m for row in rows for m in re.findall(r"``(\w+)", row)}
+    assert named - {"DeploymentBatch"} == set(DeploymentBatch.SURFACE)
+    for name in batch_module.__all__:
+        assert hasattr(batch_module, name), name
+    surface, found = set(DeploymentBatch.SURFACE), []
+    for path in SCANNED:
+        rel = str(path.relative_to(ROOT))
+        if rel == "deploy_env/envs/batch.py":
+            continue
+        text = path.read_text()
+        for node, src, name, _ in _project_imports(path):
+            if src == "deploy_env.envs.batch" and name not in (None, *batch_module.__all__):
+                found.append(f"{rel}:{node.lineno} imports {name}")
+        for node in ast.walk(ast.parse(text)):
+            if not isinstance(node, ast.Attribute):
+                continue
+            v = node.value
+            is_batch = (
+                isinstance(v, ast.Name)
+                and (v.id == "batch" or (v.id == "b" and "DeploymentBatch" in text))
+            ) or (isinstance(v, ast.Attribute) and v.attr in ("batch", "_batch"))
+            if is_batch and node.attr not in surface:
+                found.append(f"{rel}:{node.lineno} {ast.unparse(node)}")
+    assert not found, found

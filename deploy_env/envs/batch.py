@@ -3,7 +3,16 @@
 One :class:`DeploymentBatch` holds N deployments as arrays and steps them with one compiled
 call, so the three environments give the same data bit for bit: the single environment is the
 batch with N = 1.  Per-episode scenarios are drawn from each sub-environment's own
-``np.random.Generator`` (seeded like Gymnasium's sub-environments: seed + i).
+``np.random.Generator`` (seeded like Gymnasium's sub-environments: seed + i), through the
+batch's scenario source (:mod:`deploy_env.envs.sources`).
+
+The module's public names are ``__all__``: the batch, its parallel-kernel switch, the info
+contract (``STEP_INFO_KEYS``, ``FINAL_INFO_KEYS``, ``SCENARIO_KEYS``) and, re-exported from
+:mod:`deploy_env.envs.config`, ``make_config``, ``validate_options``, ``TaskConfig`` and
+``RewardWeights``.  The batch's own public surface (what the environments, the evaluation loop,
+the planner and the release option use) is the table of :class:`DeploymentBatch`
+(``DeploymentBatch.SURFACE``; ``tests/test_layout.py`` checks that nothing outside this module
+uses any other attribute of a batch).
 """
 
 from __future__ import annotations
@@ -43,6 +52,18 @@ from deploy_env.physics.simulate import initial_state
 from deploy_env.physics.state import NU, NX, SPEED, STATE
 from deploy_env.physics.validity import NVB, state_is_physical, validity_bounds, wind_speed_bound
 from deploy_env.wind.distribution import build_wind, wind_width
+
+__all__ = [
+    "DeploymentBatch",
+    "use_parallel_kernel",
+    "STEP_INFO_KEYS",
+    "FINAL_INFO_KEYS",
+    "SCENARIO_KEYS",
+    "make_config",
+    "validate_options",
+    "TaskConfig",
+    "RewardWeights",
+]
 
 # the info contract: the keys of every step's info, of the end info and of its scenario
 STEP_INFO_KEYS = ("time", "hinge_angle", "hinge_rate", "transmission_engaged", "locked", "roll_deg")
@@ -175,7 +196,59 @@ class DeploymentBatch:
     """N deployments as arrays; ``step`` advances all active ones by one control interval.
 
     ``source``: where each episode's scenario comes from (:mod:`deploy_env.envs.sources`;
-    None: the config's wind distribution)."""
+    None: the config's wind distribution).
+
+    Public surface (``SURFACE``; every other attribute is the compiled kernel's and may change):
+
+    ===========================================  ===============================================
+    name                                         what
+    ===========================================  ===============================================
+    ``DeploymentBatch(config, n, parallel,       N deployments of the task ``config``
+    source)``                                    (:class:`TaskConfig`, from ``make_config``)
+    ``n``, ``config``, ``source``                their number, the task, the scenario source
+    ``reset_one(i, rng, options)``               start deployment i's episode: its streams and
+                                                 winds from the source (``rng``: the
+                                                 sub-environment's generator), ``options``
+                                                 checked by ``validate_options`` pinned on top
+    ``step(actions, active)``                    one control interval of the active ones: (obs
+                                                 (N, dim) float32, reward, terminated, success,
+                                                 failure code), each (N,)
+    ``step_first(actions, active)``              the same, deployment 0's entries as Python
+                                                 scalars (the single environment)
+    ``observe()``                                every deployment's observation (N, dim) float32
+    ``step_info(i)``, ``reset_info(i)``          deployment i's info (``STEP_INFO_KEYS``; and
+                                                 its ``scenario`` after a reset)
+    ``final_info(i, success, failure_code)``     its end info (``FINAL_INFO_KEYS``); tells the
+                                                 source the episode ended
+    ``copy_slot(src, dst)``                      deployment(s) ``dst`` made exact copies of
+                                                 ``src`` (planners branch from there)
+    ``X``, ``MODE``, ``T``, ``steps``            read only: each deployment's state (N, 21),
+                                                 modes (N, 3: wing B, wing C, engaged), time (s)
+                                                 and control steps done
+    ``scenarios``                                read only: each deployment's scenario
+                                                 (``SCENARIO_KEYS``)
+    ===========================================  ===============================================
+    """
+
+    SURFACE = (
+        "n",
+        "config",
+        "source",
+        "reset_one",
+        "step",
+        "step_first",
+        "observe",
+        "step_info",
+        "reset_info",
+        "final_info",
+        "copy_slot",
+        "X",
+        "MODE",
+        "T",
+        "steps",
+        "scenarios",
+    )
+    """The attributes of a batch that code outside this module may use (the table above)."""
 
     def __init__(self, config: TaskConfig, n: int, parallel: bool = False, source=None):
         n = checks.integer("num_envs", n, 1)
