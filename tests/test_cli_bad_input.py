@@ -84,12 +84,20 @@ def headroom(*argv):
 
 
 def script(name, *argv):
+    """Run scripts/<name>.py's main (scripts/ is no package: loaded from its file)."""
     import importlib.util
 
     spec = importlib.util.spec_from_file_location(f"script_{name}", ROOT / "scripts" / f"{name}.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     run_cli(mod.main, list(argv))
+
+
+def experiment(name, *argv):
+    """Run experiments/<name>.py's main (``python -m experiments.<name>``)."""
+    import importlib
+
+    run_cli(importlib.import_module(f"experiments.{name}").main, list(argv))
 
 
 @functools.lru_cache(maxsize=1)
@@ -290,7 +298,7 @@ BAD_INPUT_COMMANDS = [
     "distill student",
     "scripts/tune.py",
     "scripts/tune_rescore.py",
-    "scripts/wind_rule.py",
+    "experiments/wind_rule.py",
     "scripts/bench_eval.py",
     "scripts/make_transmission_fixture.py",
 ]
@@ -518,16 +526,16 @@ BAD_INPUT_CASES = [
         r"^scripts/tune.py: error: --out .*afile: exists and is not a directory",
     ),
     (
-        "scripts/wind_rule.py --episodes 0",
-        lambda: script("wind_rule", "--episodes", "0", "--out", str(_scratch() / "w.json")),
+        "experiments/wind_rule.py --episodes 0",
+        lambda: experiment("wind_rule", "--episodes", "0", "--out", str(_scratch() / "w.json")),
         SystemExit,
-        r"^scripts/wind_rule.py: error: --episodes must be in \[1, 1000\], got 0",
+        r"^experiments/wind_rule.py: error: --episodes must be in \[1, 1000\], got 0",
     ),
     (
-        "scripts/wind_rule.py --out a directory",
-        lambda: script("wind_rule", "--out", str(_scratch())),
+        "experiments/wind_rule.py --out a directory",
+        lambda: experiment("wind_rule", "--out", str(_scratch())),
         SystemExit,
-        r"^scripts/wind_rule.py: error: --out .*: is a directory",
+        r"^experiments/wind_rule.py: error: --out .*: is a directory",
     ),
     (
         "scripts/bench_eval.py --cores 0",
@@ -887,10 +895,10 @@ BAD_INPUT_CASES = [
         r"^scripts/tune_rescore.py: error: .*trials.csv: not a tune.py trials.csv \('utf-8'",
     ),
     (
-        "scripts/wind_rule.py --out in a symbolically linked directory",
-        lambda: script("wind_rule", "--out", str(linked_dir() / "w.json")),
+        "experiments/wind_rule.py --out in a symbolically linked directory",
+        lambda: experiment("wind_rule", "--out", str(linked_dir() / "w.json")),
         SystemExit,
-        r"^scripts/wind_rule.py: error: --out .*w.json: its directory .*link is a symbolic link",
+        r"^experiments/wind_rule.py: error: --out .*w.json: its directory .*link is a symbolic link",
     ),
     (
         "scripts/make_transmission_fixture.py --out a directory",

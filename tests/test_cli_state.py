@@ -229,7 +229,7 @@ def test_sigterm_during_training_keeps_the_checkpoint_and_resumes(tmp_path, monk
         ["-m", "agents.benchmark.headroom"],
         ["scripts/tune.py"],
         ["scripts/tune_rescore.py"],
-        ["scripts/wind_rule.py"],
+        ["-m", "experiments.wind_rule"],
         ["scripts/bench_eval.py"],
         ["scripts/make_transmission_fixture.py"],
         ["-m", "agents.training.distill"],

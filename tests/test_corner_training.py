@@ -1,20 +1,13 @@
-"""scripts/corner_training.py: the corner-weighted training winds (issue 13's experiment), its
-variables and the source it gives train.py (agents.training.sources.CornerMixture)."""
+"""experiments/corner_training.py: the corner-weighted training winds (issue 13's experiment),
+its variables and the source it gives train.py (agents.training.sources.CornerMixture)."""
 
 from __future__ import annotations
-
-import importlib.util
-from pathlib import Path
 
 import pytest
 
 from agents.scenarios.corners import CORNER, WindCorner
 from agents.training.sources import CornerMixture
-
-SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "corner_training.py"
-_spec = importlib.util.spec_from_file_location("corner_training_script", SCRIPT)
-corner = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(corner)
+from experiments import corner_training as corner
 
 
 def test_the_variables_make_the_corner_mixture(monkeypatch):

@@ -261,7 +261,7 @@ def test_finding5_backwind_stops_ld_and_front_wind_stops_ud():
     reason=(
         "out of reach (docs/findings.md, finding 5): first attempt, UD is first stopped by an "
         "11 m/s front wind (note 5, so not <= 10) and LD by a 14 m/s backwind, not >= 2 x 10; "
-        "over 110 launch speeds and elevations (scripts/finding5_launch_scan.py) LD/UD <= 1.37"
+        "over 110 launch speeds and elevations (experiments/finding5_launch_scan.py) LD/UD <= 1.37"
     ),
 )
 def test_finding5_front_wind_stops_ud_within_a_factor_two_and_ld_twice_as_robust():
@@ -273,17 +273,13 @@ def test_finding5_front_wind_stops_ud_within_a_factor_two_and_ld_twice_as_robust
 
 @pytest.mark.slow
 def test_finding5_launch_scan_script_agrees_with_the_experiment(tmp_path):
-    """scripts/finding5_launch_scan.py at finding 5's own launch gives the thresholds the
+    """experiments/finding5_launch_scan.py at finding 5's own launch gives the thresholds the
     tests above bracket (LD 14, UD 11 m/s; neither the other way), and its summary counts the
     pairing and the ratio from its rows."""
-    import importlib.util
     import json
-    from pathlib import Path
 
-    path = Path(__file__).resolve().parents[1] / "scripts" / "finding5_launch_scan.py"
-    spec = importlib.util.spec_from_file_location("finding5_launch_scan", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    from experiments import finding5_launch_scan as mod
+
     out = tmp_path / "scan.json"
     argv = ["--speeds", str(FINDING5_LAUNCH_SPEED), "--elevations", str(FINDING5_ELEVATION_DEG)]
     assert mod.main([*argv, "--jobs", "1", "--json", str(out)]) == 0

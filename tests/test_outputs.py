@@ -17,6 +17,7 @@ from test_cli_bad_input import (
     _scratch,
     bench,
     distill,
+    experiment,
     headroom,
     plots,
     results_doc,
@@ -169,10 +170,10 @@ def _below_a_link(root: Path, name: str) -> Path:
     return root / "linkdir" / name
 
 
-def file_script_case(name, extra=()):
+def file_script_case(name, extra=(), run=script):
     def build(root, kind):
         target = _below_a_link(root, "out.x") if kind == "input" else _place(root, kind, root)
-        return lambda: script(name, "--out", str(target), *extra)
+        return lambda: run(name, "--out", str(target), *extra)
 
     return build
 
@@ -194,7 +195,7 @@ CASES = {
     "distill student --out": distill_student_case,
     "train.py --out": train_case,
     "scripts/tune.py --out": tune_case,
-    "scripts/wind_rule.py --out": file_script_case("wind_rule"),
+    "experiments/wind_rule.py --out": file_script_case("wind_rule", run=experiment),
     "scripts/soak.py --out": file_script_case("soak", ("--steps", "1")),
     "scripts/make_readme_picture.py --out": file_script_case("make_readme_picture"),
     "scripts/make_transmission_fixture.py --out": file_script_case("make_transmission_fixture"),

@@ -1,24 +1,14 @@
-"""scripts/replay_training.py: the replay of failed training deployments (issue 13's
+"""experiments/replay_training.py: the replay of failed training deployments (issue 13's
 experiment), its variables and the source it gives train.py
 (agents.training.sources.FailureReplay)."""
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
 import pytest
 
 from agents.training.sources import CornerMixture, FailureReplay
 from deploy_env.envs.sources import DISTRIBUTION
-
-SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
-_spec = importlib.util.spec_from_file_location(
-    "replay_training_script", SCRIPTS / "replay_training.py"
-)
-replay_mod = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(replay_mod)
+from experiments import replay_training as replay_mod
 
 
 @pytest.mark.parametrize("text", ["-0.1", "1.5", "nan", "some"])
@@ -41,7 +31,5 @@ def test_the_variables_make_the_replay_over_the_corner(monkeypatch):
     assert isinstance(src, FailureReplay) and src.inner is DISTRIBUTION
     assert (src.fraction, src.size) == (0.25, 7)
     monkeypatch.setenv("CORNER_WEIGHT", "0.4")
-    monkeypatch.syspath_prepend(str(SCRIPTS))
-    sys.modules.pop("corner_training", None)
     src = replay_mod.source_from_environment()
     assert isinstance(src.inner, CornerMixture) and src.inner.weight == 0.4

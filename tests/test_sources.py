@@ -198,7 +198,8 @@ def test_a_fixed_pool_episode_is_the_evaluation_of_its_scenario():
 # ---- the corner source gives the run the experiment gave when it patched the library (issue 13;
 # the replay's and the corner's runs before and after are compared end to end in issue 27's report)
 def _patched_corner_sample(weight, corner):
-    """scripts/corner_training.py as it was: a replacement of WindDistribution.sample."""
+    """experiments/corner_training.py as it was (scripts/ then): a replacement of
+    WindDistribution.sample."""
     plain = WindDistribution.sample
 
     def sample(self, rng):

@@ -21,7 +21,8 @@ Why two: ``CORNER`` is the edge of ``WingDeploy-v2``'s winds (backwind +-15, sid
 m/s) that holds nearly every failure of the trained PPO seeds (``|sidewind|`` 17.2-17.9 m/s with
 backwinds of 4-14 m/s; 1 in 77 training episodes there); ``STRONG_CORNER`` is the edge of
 ``STRONG_WIND`` (backwind +-18, sidewind +-25 m/s) where an early release matters
-(``wind_rule.py``'s two-gamma rule), the task the release option was first trained for.
+(``experiments/wind_rule.py``'s two-gamma rule), the task the release option was first trained
+for.
 """
 
 from __future__ import annotations

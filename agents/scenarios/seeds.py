@@ -41,7 +41,7 @@ pool                             seeds             used by
                                                    ``--seed`` + i (``--seed`` <= 1e8, i <
                                                    ``--n-envs`` <= 4096); later resets continue
                                                    those streams
-``wind-rule``                    [3.0e8, 3.1e8)    ``wind_rule.py``'s fitting set
+``wind-rule``                    [3.0e8, 3.1e8)    ``experiments/wind_rule.py``'s fitting set
 ``release-option-train``         [4.0e8, 4.1e8)    the release option's ``train`` pool
                                                    (``STRONG_WIND``)
 ``release-option-corner-pos``    [4.5e8, 4.6e8)    its corner draws, sidewind > 0

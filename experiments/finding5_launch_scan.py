@@ -9,8 +9,8 @@ thresholds (m/s; "-" = none up to the top) and a summary: how many settings have
 pairing (a backwind stops LD, a front wind stops UD, neither the other way) and, among them,
 the largest ratio LD backwind / UD front wind (the note's: 11 / 5 = 2.2, issue 12 asks >= 2).
 
-    python scripts/finding5_launch_scan.py                       # 110 settings, ~15 s
-    python scripts/finding5_launch_scan.py --set wing_incidence_deg=4 --speeds 10 12 15
+    python -m experiments.finding5_launch_scan                       # 110 settings, ~15 s
+    python -m experiments.finding5_launch_scan --set wing_incidence_deg=4 --speeds 10 12 15
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ generator is ``default_rng(seed)``) in one pinned scenario, over a range of seed
 episode in which q9 or q10 ends a step below -1e-12 rad or above gamma0 + 1e-12 rad.  The
 fold-back-stop bug of docs/MODEL.md ("Crossings that turn back inside a step") was found with
 
-    python scripts/hinge_bounds_search.py --configuration UD --wind 45 0 0 --w20 0.0156 \\
+    python -m experiments.hinge_bounds_search --configuration UD --wind 45 0 0 --w20 0.0156 \\
         --altitude 5 --seeds 0 600
 
 (before the fix 12 of 600 seeds, e.g. seed 122: q9 = -3.99e-6 rad at step 81; after it none).

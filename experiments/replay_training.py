@@ -1,11 +1,11 @@
 """train.py with the training deployments that failed replayed (an experiment of issue 13).
 
     REPLAY_FRACTION=0.3 REPLAY_BUFFER=500 \\
-        python scripts/replay_training.py --seed 0 --out runs/v2x_replay/ppo_seed0 \\
+        python -m experiments.replay_training --seed 0 --out runs/v2x_replay/ppo_seed0 \\
         --threads 1 --no-final-eval
 
 takes every train.py argument (and, with ``CORNER_WEIGHT`` set, the corner-weighted winds of
-the corner-training experiment under the replay).  It is a failure-driven form of prioritized
+``experiments/corner_training.py`` under the replay).  It is a failure-driven form of prioritized
 level replay (Jiang, Grefenstette & Rocktaeschel, "Prioritized Level Replay", ICML 2021): the
 training environment's scenario source is :class:`agents.training.sources.FailureReplay`.  A
 training deployment is fixed by the entropy of its
@@ -35,6 +35,7 @@ import os
 from agents.cliutil import fraction_variable
 from agents.training.sources import FailureReplay
 from deploy_env.envs.sources import DISTRIBUTION
+from experiments.corner_training import source_from_environment as corner_source_from_environment
 
 
 def _fraction(text: str) -> float:
@@ -58,9 +59,7 @@ def source_from_environment() -> FailureReplay:
     size = _size(os.environ.get("REPLAY_BUFFER", "500"))
     inner = DISTRIBUTION
     if "CORNER_WEIGHT" in os.environ:
-        import corner_training
-
-        inner = corner_training.source_from_environment()
+        inner = corner_source_from_environment()
     return FailureReplay(fraction, size, inner)
 
 

@@ -8,7 +8,7 @@ with the thresholds and gammas chosen on 1000 *training* scenarios (seeds 3e8 + 
 ``strong-v2`` next to the best constant gamma (chosen on ``validation-strong-v2``, the 1-deg
 grid) and the oracle.  Prints a table and writes JSON (default ``results/wind_rule.json``).
 
-    python scripts/wind_rule.py [--out results/wind_rule.json] [--episodes N]
+    python -m experiments.wind_rule [--out results/wind_rule.json] [--episodes N]
 
 Bad arguments are one line on stderr (exit status 2); ``--help`` writes nothing.
 """
@@ -28,7 +28,7 @@ from agents.scenarios import STRONG_WIND, load_scenarios
 from agents.scenarios.seeds import check_training_seed, pool_base
 from deploy_env.files import OutputPathError, atomic_write, check_output_path
 
-PROG = "scripts/wind_rule.py"
+PROG = "experiments/wind_rule.py"
 TRAIN_SEED0 = pool_base("wind-rule")  # 3e8: the training pool of its fitting set
 
 

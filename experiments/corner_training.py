@@ -2,7 +2,7 @@
 "What was tried": ahead of the defaults, not separable on `random-v2`).
 
     CORNER_WEIGHT=0.3 CORNER_BACKWIND=0,15 CORNER_SIDEWIND=16.5,18 \\
-        python scripts/corner_training.py --seed 0 --out runs/v2x_cornerB/ppo_seed0 \\
+        python -m experiments.corner_training --seed 0 --out runs/v2x_cornerB/ppo_seed0 \\
         --threads 1 --no-final-eval
 
 takes every train.py argument.  A fraction ``CORNER_WEIGHT`` of the *training* episodes has
