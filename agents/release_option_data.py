@@ -180,9 +180,9 @@ def sweep(
 
 
 def main(argv=None) -> None:
-    import argparse
+    from deploy_env.cli import Parser
 
-    ap = argparse.ArgumentParser(description="fill the sweep caches of the training pools")
+    ap = Parser(description="fill the sweep caches of the training pools")
     ap.add_argument("pools", nargs="*", default=list(POOLS))
     args = ap.parse_args(argv)
     for name in args.pools:

@@ -25,7 +25,6 @@ paired per-scenario return difference with a paired bootstrap interval.
 
 from __future__ import annotations
 
-import argparse
 import json
 import time
 from pathlib import Path
@@ -44,6 +43,7 @@ from agents.release_option_data import (
     sweep,
 )
 from agents.scenarios import load_scenarios
+from deploy_env.cli import Parser
 
 METHODS = ("bc", "bc+pg", "bc+ppo", "pg")
 
@@ -366,7 +366,7 @@ def train_all(args, env_kwargs) -> tuple[dict, list]:
 
 
 def main(argv=None) -> dict:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = Parser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--report", nargs="+", type=Path, help="print a table of results files")
     ap.add_argument("--seeds", type=_seeds, default=[0])
     ap.add_argument("--method", choices=METHODS, default="bc+pg")

@@ -1,15 +1,25 @@
 """What every command line of the project shares: one-line errors, exit status 2, signals.
 
+The one toolkit of every entry point (the environment's scripts, train.py, the benchmark and
+its tools, the experiments; ``agents.cliutil`` adds only the agents' own arguments on top):
+
 * :class:`Parser`: an ``argparse.ArgumentParser`` whose errors are one line on stderr
-  (``prog: error: argument --jobs: must be an integer in [1, 64], got '0'``), exit status 2.
-* Argument types that name the range: :func:`int_in`, :func:`float_in`, :func:`output_file`,
-  :func:`output_dir` (outputs that exist and are not regular files / directories are refused
-  before anything runs).
-* :func:`run`: runs a ``main(argv)``; SIGTERM is handled like SIGINT (the worker processes of
-  this process are ended, then ``KeyboardInterrupt`` unwinds, so that
+  (``prog: error: argument --jobs: must be an integer in [1, 64], got '0'``), exit status 2;
+  :func:`fail` prints such a line for a check after parsing and gives the ``SystemExit(2)``;
+  :class:`CLIError`, a bad argument or input file reported so.
+* Argument types that name the range: :func:`int_in`, :func:`named_int_in` (train.py's
+  integers: the flag in the message, ``1e3`` accepted), :func:`float_in`,
+  :func:`output_file`, :func:`output_dir` (outputs that exist and are not regular files /
+  directories are refused before anything runs); :func:`fraction_variable`, an environment
+  variable that must be a number in [0, 1].
+* Signals, two forms.  :func:`run` runs a whole ``main(argv)``: SIGTERM is handled like SIGINT
+  (the worker processes of this process are ended, then ``KeyboardInterrupt`` unwinds, so that
   :mod:`deploy_env.files`' atomic writers leave no half-written file); a ``ValueError`` or
-  ``OSError`` that escapes (a bad file, a bad value) becomes one line and exit status 2;
-  an interruption exits with 130 (SIGINT) or 143 (SIGTERM).
+  ``OSError`` that escapes (a bad file, a bad value) becomes one line and exit status 2; an
+  interruption exits with 130 (SIGINT) or 143 (SIGTERM).  :func:`sigterm_as_interrupt` is the
+  block form for a command that handles its own interruption: while active, SIGTERM raises
+  :class:`Terminated` (a ``KeyboardInterrupt``) in the main thread, and :func:`interrupted`
+  prints the one line and gives the exit status (:func:`interrupt_status`).
 
 ``--help`` only prints: every script parses its arguments before it does anything else.
 """
@@ -17,6 +27,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import multiprocessing
 import os
@@ -30,12 +41,18 @@ from deploy_env.files import check_output_dir, check_output_path
 
 __all__ = [
     "Parser",
+    "CLIError",
+    "fail",
     "Terminated",
     "int_in",
+    "named_int_in",
     "float_in",
     "output_file",
     "output_dir",
+    "fraction_variable",
     "interrupt_status",
+    "interrupted",
+    "sigterm_as_interrupt",
     "run",
 ]
 
@@ -45,6 +62,16 @@ class Parser(argparse.ArgumentParser):
 
     def error(self, message: str):  # noqa: D401  (argparse's interface)
         self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+class CLIError(ValueError):
+    """A bad argument or input file: reported as one line, exit status 2."""
+
+
+def fail(prog: str, message: str) -> SystemExit:
+    """Print ``prog: error: message`` on stderr; the SystemExit(2) to raise."""
+    print(f"{prog}: error: {message}", file=sys.stderr)
+    return SystemExit(2)
 
 
 def int_in(lo: int, hi: int | None = None, unit: str = "") -> Callable[[str], int]:
@@ -60,6 +87,27 @@ def int_in(lo: int, hi: int | None = None, unit: str = "") -> Callable[[str], in
             raise argparse.ArgumentTypeError(f"must be an integer in {rng}, got {text!r}")
         return v
 
+    return parse
+
+
+def named_int_in(flag: str, lo: int, hi: int) -> Callable[[str], int]:
+    """An argparse type: an integer in [lo, hi], written as an integer or an integral number
+    (``1e3``), the message naming ``flag`` (train.py's integers)."""
+
+    def parse(text: str) -> int:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{flag} must be an integer in [{lo}, {hi}], got {text!r}"
+            ) from None
+        if not (math.isfinite(v) and v == int(v) and lo <= v <= hi):
+            raise argparse.ArgumentTypeError(
+                f"{flag} must be an integer in [{lo}, {hi}], got {text!r}"
+            )
+        return int(v)
+
+    parse.__name__ = flag  # argparse names the type in its message
     return parse
 
 
@@ -95,6 +143,18 @@ def output_dir(text: str) -> Path:
         raise argparse.ArgumentTypeError(str(e)) from None
 
 
+def fraction_variable(name: str, text: str) -> float:
+    """The value ``text`` of the environment variable ``name`` as a number in [0, 1];
+    SystemExit naming the variable otherwise (NaN and non-numbers included)."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not 0.0 <= value <= 1.0:
+        raise SystemExit(f"{name} must be a number in [0, 1], got {text!r}")
+    return value
+
+
 _excepthook = threading.excepthook
 
 
@@ -111,6 +171,33 @@ class Terminated(KeyboardInterrupt):
 def interrupt_status(err: KeyboardInterrupt) -> int:
     """The exit status of an interruption: 143 for SIGTERM (:class:`Terminated`), else 130."""
     return 143 if isinstance(err, Terminated) else 130
+
+
+def interrupted(prog: str, err: KeyboardInterrupt, what: str = "nothing written") -> int:
+    """Print ``prog: interrupted (SIGINT|SIGTERM); <what>`` on stderr; the exit status
+    (130 for SIGINT, 143 for SIGTERM)."""
+    name = "SIGTERM" if isinstance(err, Terminated) else "SIGINT"
+    print(f"{prog}: interrupted ({name}); {what}", file=sys.stderr)
+    return interrupt_status(err)
+
+
+@contextlib.contextmanager
+def sigterm_as_interrupt():
+    """SIGTERM raises :class:`Terminated` (a KeyboardInterrupt) in the main thread while the
+    block runs, so that a terminated command cleans up exactly as an interrupted one (workers
+    stopped, temporary files removed, nothing half-written); the previous handler after."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        raise Terminated(f"signal {signum}")
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _interrupt(signum, frame):

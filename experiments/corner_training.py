@@ -28,9 +28,9 @@ import os
 
 import numpy as np
 
-from agents.cliutil import fraction_variable
 from agents.scenarios.corners import CORNER, WindCorner
 from agents.training.sources import CornerMixture
+from deploy_env.cli import fraction_variable
 from deploy_env.envs.sources import DISTRIBUTION
 
 

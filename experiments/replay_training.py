@@ -32,8 +32,8 @@ from __future__ import annotations
 
 import os
 
-from agents.cliutil import fraction_variable
 from agents.training.sources import FailureReplay
+from deploy_env.cli import fraction_variable
 from deploy_env.envs.sources import DISTRIBUTION
 from experiments.corner_training import source_from_environment as corner_source_from_environment
 

@@ -20,12 +20,12 @@ import json
 
 import numpy as np
 
-from agents.cliutil import Parser, fail, interrupted, sigterm_as_interrupt
 from agents.evaluation import evaluate
 from agents.policies.fixed_gamma import GammaSweep
 from agents.policies.oracle import best_constant, evaluate_oracle
 from agents.scenarios import STRONG_WIND, load_scenarios
 from agents.scenarios.seeds import check_training_seed, pool_base
+from deploy_env.cli import Parser, fail, interrupted, sigterm_as_interrupt
 from deploy_env.files import OutputPathError, atomic_write, check_output_path
 
 PROG = "experiments/wind_rule.py"

@@ -319,7 +319,7 @@ def measure_public(seconds: float, warmup: float, sizes) -> dict:
 
 
 def child_main(argv) -> int:
-    import argparse
+    import argparse  # a side-by-side child: the public API only (deploy_env.cli may be absent)
 
     ap = argparse.ArgumentParser()
     ap.add_argument("out")

@@ -33,10 +33,10 @@ import numba
 
 from agents.benchmark.executors import limit_threads, make_units, run_unit, stop_pool
 from agents.benchmark.specs import PolicySpec
-from agents.cliutil import Parser, fail, sigterm_as_interrupt
 from agents.evaluation import evaluate
 from agents.policies.fixed_gamma import FixedGamma, check_gamma
 from agents.scenarios import load_scenarios
+from deploy_env.cli import Parser, fail, sigterm_as_interrupt
 from deploy_env.files import OutputPathError, atomic_write, check_output_path
 
 PROG = "scripts/bench_eval.py"

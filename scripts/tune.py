@@ -42,7 +42,6 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from agents import training
-from agents.cliutil import Parser, fail, interrupted, sigterm_as_interrupt
 from agents.policies.learned import ENV_ID, canonical_algo
 from agents.training.hyperparams import load_hyperparams
 from agents.training.run import VALIDATION_RANGE
@@ -57,7 +56,7 @@ from agents.training.tuning import (
     trial_rows,
     yaml_params,
 )
-from deploy_env.cli import Terminated
+from deploy_env.cli import Parser, Terminated, fail, interrupted, sigterm_as_interrupt
 from deploy_env.files import OutputPathError, atomic_write, check_outputs
 
 PROG = "scripts/tune.py"

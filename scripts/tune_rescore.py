@@ -18,9 +18,9 @@ import csv
 import json
 from pathlib import Path
 
-from agents.cliutil import Parser, fail, interrupted, sigterm_as_interrupt
 from agents.policies.learned import canonical_algo
 from deploy_env import checks
+from deploy_env.cli import Parser, fail, interrupted, sigterm_as_interrupt
 
 PROG = "scripts/tune_rescore.py"
 

@@ -309,3 +309,41 @@ def test_deployment_batch_is_used_through_its_declared_surface():
             if is_batch and node.attr not in surface:
                 found.append(f"{rel}:{node.lineno} {ast.unparse(node)}")
     assert not found, found
+
+
+# ---- one command-line toolkit ------------------------------------------------------------------
+CHILD_PARSERS = {"scripts/bench_env.py": "its side-by-side child runs on any checkout's public API"}
+
+
+def test_every_entry_point_uses_the_one_command_line_toolkit():
+    """deploy_env/cli.py is the only module that defines a parser class or installs a SIGTERM
+    handler (the parser, the one-line errors, the exit codes, the signals); every other command
+    builds its parser from it (a child process's private parser aside, declared), and
+    deploy_env imports nothing of agents (agents.cliutil builds on deploy_env.cli, never the
+    reverse)."""
+    found = []
+    for path in SCANNED:
+        rel = str(path.relative_to(ROOT))
+        if rel == "deploy_env/cli.py":
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ClassDef) and any(
+                "ArgumentParser" in ast.unparse(b) or ast.unparse(b).endswith("Parser")
+                for b in node.bases
+            ):
+                found.append(f"{rel}:{node.lineno} class {node.name}")
+            if isinstance(node, ast.Call):
+                call = ast.unparse(node.func)
+                if call.endswith("ArgumentParser") and rel not in CHILD_PARSERS:
+                    found.append(f"{rel}:{node.lineno} {call}()")
+                if call == "signal.signal" and "SIGTERM" in ast.unparse(node.args[0]):
+                    found.append(f"{rel}:{node.lineno} a SIGTERM handler")
+        if rel.startswith("deploy_env/"):
+            for node, src, _, _ in _project_imports(path):
+                if src.split(".")[0] == "agents":
+                    found.append(f"{rel}:{node.lineno} imports {src}")
+    assert not found, found
+    from agents import cliutil
+    from deploy_env import cli
+
+    assert not hasattr(cliutil, "Parser") and cli.Parser.__module__ == "deploy_env.cli"

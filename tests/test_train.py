@@ -225,9 +225,9 @@ def test_variant_trains_validates_and_evaluates_on_its_winds(tmp_path, capsys, m
     seen = {}
     real_train_env = run_mod.make_train_env
 
-    def spy(n_envs, hp, env_kwargs, vecnorm_path=None):
+    def spy(n_envs, hp, env_kwargs, vecnorm_path=None, source=None):
         seen["train"] = env_kwargs
-        return real_train_env(n_envs, hp, env_kwargs, vecnorm_path)
+        return real_train_env(n_envs, hp, env_kwargs, vecnorm_path, source)
 
     monkeypatch.setattr(run_mod, "make_train_env", spy)
     out = tmp_path / "gusty"
@@ -258,9 +258,9 @@ def test_note_variant_trains_validates_and_compares_on_its_aircraft(tmp_path, ca
     seen = {}
     real_train_env, real_best = run_mod.make_train_env, run_mod.best_constant
 
-    def spy_train(n_envs, hp, env_kwargs, vecnorm_path=None):
+    def spy_train(n_envs, hp, env_kwargs, vecnorm_path=None, source=None):
         seen["train"] = env_kwargs
-        return real_train_env(n_envs, hp, env_kwargs, vecnorm_path)
+        return real_train_env(n_envs, hp, env_kwargs, vecnorm_path, source)
 
     def spy_best(scenarios, env_kwargs=None, **kw):
         seen["best"] = env_kwargs

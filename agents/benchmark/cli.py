@@ -33,14 +33,7 @@ from agents.benchmark.specs import (
     parse_policies,
     prepare_learned,
 )
-from agents.cliutil import (
-    CLIError,
-    Parser,
-    add_bootstrap_arguments,
-    check_env_kwargs,
-    interrupted,
-    sigterm_as_interrupt,
-)
+from agents.cliutil import add_bootstrap_arguments, check_env_kwargs
 from agents.evaluation import scenario_options, summarize
 from agents.policies.fixed_gamma import gamma_grid
 from agents.policies.oracle import CONSTANT_STEP_DEG, TIE_BREAK, constant_choice
@@ -51,6 +44,7 @@ from agents.scenarios import (
     scenario_set,
     validation_set_for,
 )
+from deploy_env.cli import CLIError, Parser, interrupted, sigterm_as_interrupt
 from deploy_env.files import OutputPathError, atomic_write
 from deploy_env.files import check_outputs as check_output_files
 

@@ -20,7 +20,8 @@ import numpy as np
 from agents import stats
 from agents.benchmark.analysis import returns_matrix, success_matrix
 from agents.benchmark.results_file import read_results
-from agents.cliutil import Parser, add_bootstrap_arguments
+from agents.cliutil import add_bootstrap_arguments
+from deploy_env.cli import Parser
 
 PROG = "python -m agents.benchmark.compare"
 

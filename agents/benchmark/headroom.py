@@ -42,13 +42,13 @@ import time
 import numpy as np
 
 from agents.benchmark.specs import BenchmarkError, parse_policies, prepare_learned
-from agents.cliutil import Parser, fail, interrupted, sigterm_as_interrupt
 from agents.evaluation import comparison_row, summarize
 from agents.policies.oracle import constant_choice, gamma_sweep, oracle_records
 from agents.policies.planner import ClairvoyantPlanner
 from agents.scenarios import load_scenarios
 from agents.scenarios.sets import FAMILIES, family_set_name
 from deploy_env import checks
+from deploy_env.cli import Parser, fail, interrupted, sigterm_as_interrupt
 from deploy_env.files import OutputPathError, atomic_write, check_outputs
 
 PROG = "python -m agents.benchmark.headroom"

@@ -178,7 +178,7 @@ def make_plots(results: dict, out_dir) -> list[Path]:
 
 def main(argv=None) -> int:
     from agents.benchmark.results_file import read_results
-    from agents.cliutil import Parser
+    from deploy_env.cli import Parser
     from deploy_env.files import check_outputs
 
     ap = Parser(prog="python -m agents.benchmark.plots", description=__doc__.split("\n")[0])

@@ -18,7 +18,7 @@ import numpy as np
 
 from agents.benchmark.analysis import success_matrix
 from agents.benchmark.results_file import read_results
-from agents.cliutil import Parser
+from deploy_env.cli import Parser
 
 PROG = "python -m agents.benchmark.union"
 

@@ -2,15 +2,15 @@
 
 from __future__ import annotations
 
-import argparse
 import sys
 
 from agents.scenarios.files import stale_shipped, write_shipped
 from agents.scenarios.sets import SCENARIO_SETS, generate
+from deploy_env.cli import Parser
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(
+    ap = Parser(
         prog="python -m agents.scenarios",
         description="Regenerate (--write) or compare (--check, the default) the JSON copies of "
         "the shipped scenario sets in agents/scenarios/data/.",

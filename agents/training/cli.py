@@ -41,13 +41,7 @@ import sys
 import time
 from pathlib import Path
 
-from agents.cliutil import (
-    CLIError,
-    Parser,
-    check_env_kwargs,
-    check_new_run_dir,
-    sigterm_as_interrupt,
-)
+from agents.cliutil import check_env_kwargs, check_new_run_dir
 from agents.policies.fixed_gamma import check_gamma
 from agents.policies.learned import ALGOS, ALIASES, canonical_algo
 from agents.scenarios.seeds import MAX_TRAIN_ENVS, MAX_TRAIN_SEED, SEED_RANGES
@@ -69,7 +63,13 @@ from agents.training.run import (
     versions,
 )
 from deploy_env import checks
-from deploy_env.cli import interrupt_status
+from deploy_env.cli import (
+    CLIError,
+    Parser,
+    interrupt_status,
+    named_int_in,
+    sigterm_as_interrupt,
+)
 from deploy_env.files import OutputPathError, atomic_write, check_output_dir, check_outputs
 
 DEFAULT_EVAL_EPISODES = 200
@@ -87,24 +87,6 @@ LIMITS = {
 
 
 # ------------------------------------------------------------------------------ arguments
-def _int_in(flag: str, lo: int, hi: int):
-    def parse(text: str) -> int:
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"{flag} must be an integer in [{lo}, {hi}], got {text!r}"
-            ) from None
-        if not (math.isfinite(v) and v == int(v) and lo <= v <= hi):
-            raise argparse.ArgumentTypeError(
-                f"{flag} must be an integer in [{lo}, {hi}], got {text!r}"
-            )
-        return int(v)
-
-    parse.__name__ = flag  # argparse names the type in its message
-    return parse
-
-
 def _algo(text: str) -> str:
     try:
         return canonical_algo(text)
@@ -181,40 +163,40 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--timesteps",
-        type=_int_in("--timesteps", *lim["timesteps"]),
+        type=named_int_in("--timesteps", *lim["timesteps"]),
         default=None,
         help="total environment steps (default: n_timesteps of the YAML)",
     )
     p.add_argument(
-        "--seed", type=_int_in("--seed", *lim["seed"]), default=None, help="training seed (0)"
+        "--seed", type=named_int_in("--seed", *lim["seed"]), default=None, help="training seed (0)"
     )
     p.add_argument(
         "--n-envs",
-        type=_int_in("--n-envs", *lim["n_envs"]),
+        type=named_int_in("--n-envs", *lim["n_envs"]),
         default=None,
         help="parallel environments (default: n_envs of the YAML)",
     )
     p.add_argument(
         "--eval-episodes",
-        type=_int_in("--eval-episodes", *lim["eval_episodes"]),
+        type=named_int_in("--eval-episodes", *lim["eval_episodes"]),
         default=None,
         help=f"held-out scenarios of the final comparison ({DEFAULT_EVAL_EPISODES})",
     )
     p.add_argument(
         "--val-episodes",
-        type=_int_in("--val-episodes", *lim["val_episodes"]),
+        type=named_int_in("--val-episodes", *lim["val_episodes"]),
         default=None,
         help=f"validation scenarios for model selection ({DEFAULT_VAL_EPISODES})",
     )
     p.add_argument(
         "--eval-freq",
-        type=_int_in("--eval-freq", *lim["eval_freq"]),
+        type=named_int_in("--eval-freq", *lim["eval_freq"]),
         default=None,
         help="timesteps between validation evaluations (default timesteps/20; 0: off)",
     )
     p.add_argument(
         "--checkpoint-freq",
-        type=_int_in("--checkpoint-freq", *lim["checkpoint_freq"]),
+        type=named_int_in("--checkpoint-freq", *lim["checkpoint_freq"]),
         default=None,
         help="timesteps between checkpoints (default timesteps/10; 0: only the final one)",
     )
@@ -249,7 +231,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--threads",
-        type=_int_in("--threads", *lim["threads"]),
+        type=named_int_in("--threads", *lim["threads"]),
         default=None,
         help="torch threads (1: the env and the network share 2 cores best)",
     )
@@ -338,52 +320,24 @@ def check_run_paths(args) -> None:
 
 
 def resolve_args(argv=None) -> tuple[argparse.Namespace, dict, set]:
-    """Parsed args with defaults filled in, the hyperparameters, and the explicit flags."""
+    """Parsed args with defaults filled in, the hyperparameters, and the explicit flags.
+
+    The steps, in this order (the first refusal is the one reported, as ``train.py: error:``
+    and exit status 2, before any file is changed): parse; with ``--resume``, read the run's
+    config.json (:func:`_saved_run`) and keep its settings (:func:`_keep_run_settings`); the
+    defaults (:data:`DEFAULTS`); the hyperparameters (:func:`_hyperparameters`: the run's own
+    on ``--resume``, else the YAML and ``--hyperparams``, checked); the run's size from them
+    (:func:`_run_size`); the output directory (:func:`_output_dir`); the validation and
+    checkpoint intervals (:func:`_intervals`)."""
     parser = build_parser()
     args = parser.parse_args(argv)
     explicit = {k for k, v in vars(args).items() if v is not None and v is not False}
-    saved = None
     if args.resume and args.overwrite:
         parser.error("--resume and --overwrite exclude each other")
+    saved_hp = None
     if args.resume:
-        out = args.out if args.out is not None else Path("runs") / (args.algo or "ppo")
-        cfg_path = out / "config.json"
-        if not cfg_path.is_file():
-            parser.error(f"--resume: no run to resume in --out {out} ({cfg_path} not found)")
-        try:
-            saved_config = json.loads(cfg_path.read_text())
-            saved = dict(saved_config["args"])
-            saved_hp = dict(saved_config["hyperparameters"])
-        except (ValueError, KeyError, TypeError):
-            parser.error(f"--resume: {cfg_path} is corrupt (no 'args' / 'hyperparameters')")
-        if not isinstance(saved_config.get("resumed", []), list):
-            parser.error(f"--resume: {cfg_path} is corrupt: 'resumed' must be a list of dates")
-        missing = [f"args.{k}" for k in SAVED_ARGS if k not in saved]
-        missing += [f"hyperparameters.{k}" for k in SAVED_HP if k not in saved_hp]
-        if missing:
-            parser.error(f"--resume: {cfg_path} is corrupt: it lacks {', '.join(missing)}")
-        try:
-            saved["algo"] = canonical_algo(saved["algo"])
-            check_saved_args(saved)
-            check_hyperparams(saved["algo"], saved_hp, f"{cfg_path} hyperparameters")
-            check_algorithm_constraints(saved["algo"], saved_hp, f"{cfg_path} hyperparameters")
-        except ValueError as e:
-            parser.error(f"--resume: {cfg_path} is corrupt: {e}")
-        for key in RUN_DEFINING:
-            if key not in explicit:
-                continue
-            mine = getattr(args, key)
-            mine = [list(x) for x in mine] if key == "hyperparams" else mine
-            mine = str(mine) if key == "conf_file" else mine
-            theirs = saved.get(key, DEFAULTS.get(key))  # a key a run predates: its default
-            if mine != theirs:
-                parser.error(
-                    f"--resume: --{key.replace('_', '-')} {mine!r} differs from the run's "
-                    f"{theirs!r} in {cfg_path}; a resumed run keeps its settings"
-                )
-        for key in RESTORED:
-            if key not in explicit and key in saved:
-                setattr(args, key, saved[key])
+        out, cfg_path, saved, saved_hp = _saved_run(parser, args)
+        _keep_run_settings(parser, args, explicit, saved, cfg_path)
         args.out = out
         if args.conf_file is not None:
             args.conf_file = Path(args.conf_file)
@@ -392,25 +346,85 @@ def resolve_args(argv=None) -> tuple[argparse.Namespace, dict, set]:
     for key, value in DEFAULTS.items():
         if getattr(args, key) is None:
             setattr(args, key, value)
-    if saved is not None:
-        hp = saved_hp  # the run's own values, even if the YAML has changed since
-    else:
-        try:
-            hp = load_hyperparams(args.algo, args.conf_file)
-        except (FileNotFoundError, ValueError) as e:
-            parser.error(f"--conf-file: {e}" if args.conf_file else str(e))
-        for key, value in args.hyperparams or ():
-            hp[key] = value
-        try:
-            where = "--hyperparams / " + (
-                str(args.conf_file) if args.conf_file else f"{args.algo}.yml"
+    hp = saved_hp if saved_hp is not None else _hyperparameters(parser, args)
+    _run_size(parser, args, hp)
+    _output_dir(parser, args)
+    _intervals(args)
+    return args, hp, explicit
+
+
+def _saved_run(parser, args) -> tuple[Path, Path, dict, dict]:
+    """--resume: the run directory, its config.json, and the saved ``args`` and
+    ``hyperparameters``, every one checked as its flag is (a refusal names the file)."""
+    out = args.out if args.out is not None else Path("runs") / (args.algo or "ppo")
+    cfg_path = out / "config.json"
+    if not cfg_path.is_file():
+        parser.error(f"--resume: no run to resume in --out {out} ({cfg_path} not found)")
+    try:
+        saved_config = json.loads(cfg_path.read_text())
+        saved = dict(saved_config["args"])
+        saved_hp = dict(saved_config["hyperparameters"])
+    except (ValueError, KeyError, TypeError):
+        parser.error(f"--resume: {cfg_path} is corrupt (no 'args' / 'hyperparameters')")
+    if not isinstance(saved_config.get("resumed", []), list):
+        parser.error(f"--resume: {cfg_path} is corrupt: 'resumed' must be a list of dates")
+    missing = [f"args.{k}" for k in SAVED_ARGS if k not in saved]
+    missing += [f"hyperparameters.{k}" for k in SAVED_HP if k not in saved_hp]
+    if missing:
+        parser.error(f"--resume: {cfg_path} is corrupt: it lacks {', '.join(missing)}")
+    try:
+        saved["algo"] = canonical_algo(saved["algo"])
+        check_saved_args(saved)
+        check_hyperparams(saved["algo"], saved_hp, f"{cfg_path} hyperparameters")
+        check_algorithm_constraints(saved["algo"], saved_hp, f"{cfg_path} hyperparameters")
+    except ValueError as e:
+        parser.error(f"--resume: {cfg_path} is corrupt: {e}")
+    return out, cfg_path, saved, saved_hp
+
+
+def _keep_run_settings(parser, args, explicit: set, saved: dict, cfg_path: Path) -> None:
+    """--resume: a run-defining flag given again must be the run's; the flags not given take
+    the run's values (:data:`RESTORED`)."""
+    for key in RUN_DEFINING:
+        if key not in explicit:
+            continue
+        mine = getattr(args, key)
+        mine = [list(x) for x in mine] if key == "hyperparams" else mine
+        mine = str(mine) if key == "conf_file" else mine
+        theirs = saved.get(key, DEFAULTS.get(key))  # a key a run predates: its default
+        if mine != theirs:
+            parser.error(
+                f"--resume: --{key.replace('_', '-')} {mine!r} differs from the run's "
+                f"{theirs!r} in {cfg_path}; a resumed run keeps its settings"
             )
-            check_hyperparams(args.algo, hp, where)
-            check_mirror_invariance(hp, where)
-            if hp.get("env_kwargs") is not None:
-                check_env_kwargs(hp["env_kwargs"], f"{where} env_kwargs")
-        except (ValueError, CLIError) as e:
-            parser.error(str(e))
+    for key in RESTORED:
+        if key not in explicit and key in saved:
+            setattr(args, key, saved[key])
+
+
+def _hyperparameters(parser, args) -> dict:
+    """A new run's hyperparameters: the YAML (``--conf-file`` or the algorithm's), then
+    ``--hyperparams``, checked (values, mirror invariance, ``env_kwargs``)."""
+    try:
+        hp = load_hyperparams(args.algo, args.conf_file)
+    except (FileNotFoundError, ValueError) as e:
+        parser.error(f"--conf-file: {e}" if args.conf_file else str(e))
+    for key, value in args.hyperparams or ():
+        hp[key] = value
+    try:
+        where = "--hyperparams / " + (str(args.conf_file) if args.conf_file else f"{args.algo}.yml")
+        check_hyperparams(args.algo, hp, where)
+        check_mirror_invariance(hp, where)
+        if hp.get("env_kwargs") is not None:
+            check_env_kwargs(hp["env_kwargs"], f"{where} env_kwargs")
+    except (ValueError, CLIError) as e:
+        parser.error(str(e))
+    return hp
+
+
+def _run_size(parser, args, hp: dict) -> None:
+    """``--timesteps`` and ``--n-envs`` (the YAML's unless given), within :data:`LIMITS`,
+    written into ``hp``; the algorithm's constraints on them."""
     if args.timesteps is None:
         args.timesteps = hp["n_timesteps"]
     if args.n_envs is None:
@@ -425,6 +439,10 @@ def resolve_args(argv=None) -> tuple[argparse.Namespace, dict, set]:
         check_algorithm_constraints(args.algo, hp, "--hyperparams / --n-envs")
     except ValueError as e:
         parser.error(str(e))
+
+
+def _output_dir(parser, args) -> None:
+    """``--out`` (default ``runs/<algo>``), its files checked (:func:`check_run_paths`)."""
     if args.out is None:
         args.out = Path("runs") / args.algo
     try:
@@ -432,11 +450,14 @@ def resolve_args(argv=None) -> tuple[argparse.Namespace, dict, set]:
         check_run_paths(args)
     except OutputPathError as e:
         parser.error(str(e))
+
+
+def _intervals(args) -> None:
+    """The validation and checkpoint intervals: timesteps / 20 and / 10 unless given."""
     if args.eval_freq is None:
         args.eval_freq = max(1, args.timesteps // 20)
     if args.checkpoint_freq is None:
         args.checkpoint_freq = max(1, args.timesteps // 10)
-    return args, hp, explicit
 
 
 def args_record(args: argparse.Namespace) -> dict:

@@ -409,7 +409,7 @@ def main(argv=None) -> None:
     import argparse
 
     from agents.benchmark.executors import process_pool
-    from agents.cliutil import Parser, fail, interrupted, sigterm_as_interrupt
+    from deploy_env.cli import Parser, fail, interrupted, sigterm_as_interrupt
 
     p = Parser(
         prog="python -m agents.training.distill",
