@@ -948,3 +948,17 @@ def test_readme_observation_table_is_the_generated_one():
     )
     assert m is not None, "README.md has no generated observation table between its markers"
     assert m.group(1) == observation_markdown()
+
+
+def test_the_observation_sets_are_named_once():
+    """The environment's choices of ``observation`` are the sets of the observation table, in
+    its order: a new set is its rows and its name in OBSERVATION_SETS (and its entries in the
+    compiled observe_one, with the task flag it reads), EXTENDING_NOTES.md."""
+    from deploy_env.envs.config import OBSERVATIONS
+    from deploy_env.envs.observation import OBSERVATION_SETS, observation_names
+
+    assert OBSERVATIONS == tuple(OBSERVATION_SETS)
+    for name, rows in OBSERVATION_SETS.items():
+        assert (
+            task.make_config(observation=name).obs_dim == len(rows) == len(observation_names(name))
+        )

@@ -11,7 +11,7 @@ from agents.scenarios.seeds import EPISODE_STREAMS
 from agents.training.sources import SOURCES, CornerMixture, FailureReplay, FixedPool
 from deploy_env.envs.batch import make_config
 from deploy_env.envs.sb3 import WingDeploySB3VecEnv
-from deploy_env.envs.sources import DISTRIBUTION
+from deploy_env.envs.sources import DISTRIBUTION, ScenarioSource
 from deploy_env.streams import EpisodeStreams
 from deploy_env.wind.distribution import WindDistribution
 
@@ -238,3 +238,44 @@ def test_the_corner_source_is_the_patched_experiment_bit_for_bit(monkeypatch):
     monkeypatch.setattr(WindDistribution, "sample", _patched_corner_sample(0.5, corner))
     old = _run(WingDeploySB3VecEnv(num_envs=4), 400)
     _same_run(new, old)
+
+
+# ---- a new source: one subclass, one stream number, one row (EXTENDING_NOTES.md) ---------------
+@pytest.mark.slow
+def test_a_new_source_is_one_class_a_stream_and_a_row(tmp_path, monkeypatch):
+    """A source that halves the sidewind of a random half of the episodes: the class, its
+    stream number in EPISODE_STREAMS and its row in SOURCES are all it takes to train on it
+    (train.py's main takes it; validation and the held-out scenarios stay the task's)."""
+    from agents.training import main as train_main
+
+    class Calmer(ScenarioSource):
+        name, stream = "calmer", 95
+        episodes = 0
+
+        def scenario(self, slot, streams, config):
+            out = config.wind.sample(streams)
+            if streams.generator(self.stream).random() < 0.5:
+                out["wind"] = out["wind"] * np.array([1.0, 0.5, 1.0])
+            Calmer.episodes += 1
+            return out
+
+    monkeypatch.setitem(EPISODE_STREAMS, "calmer", Calmer.stream)
+    monkeypatch.setitem(SOURCES, "calmer", Calmer)
+    test_every_source_has_its_declared_stream()
+    venv = WingDeploySB3VecEnv(num_envs=4, source=Calmer())
+    venv.seed(0)
+    venv.reset()
+    plain = WingDeploySB3VecEnv(num_envs=4)
+    plain.seed(0)
+    plain.reset()
+    ratio = [
+        s["wind"][1] / p["wind"][1]
+        for s, p in zip(venv.batch.scenarios, plain.batch.scenarios, strict=True)
+    ]
+    assert set(np.round(ratio, 12)) <= {0.5, 1.0}
+    argv = ["--timesteps", "256", "--n-envs", "4", "--out", str(tmp_path / "r"), "--quiet"]
+    argv += ["--no-final-eval", "--no-progress-bar", "--val-episodes", "2"]
+    argv += ["--hyperparams", "n_steps:64", "batch_size:128", "n_epochs:1"]
+    Calmer.episodes = 0
+    train_main(argv, source=Calmer())
+    assert Calmer.episodes >= 4  # every training reset came from it
