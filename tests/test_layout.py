@@ -38,6 +38,14 @@ def _modules():
     return out
 
 
+def _from_module(node: ast.ImportFrom, module: str, path: Path) -> str:
+    """The absolute module a ``from ... import`` statement of ``module`` (at ``path``) reads."""
+    if not node.level:
+        return node.module or ""
+    base = module.split(".")[: -node.level + (1 if path.name == "__init__.py" else 0)]
+    return ".".join(base + ([node.module] if node.module else []))
+
+
 def _imports(path: Path, module: str, top_level_only: bool):
     """Absolute names imported by the module (module-level statements only if asked)."""
     tree = ast.parse(path.read_text())
@@ -47,11 +55,7 @@ def _imports(path: Path, module: str, top_level_only: bool):
         if isinstance(node, ast.Import):
             names += [a.name for a in node.names]
         elif isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = module.split(".")[: -node.level + (1 if path.name == "__init__.py" else 0)]
-                prefix = ".".join(base + ([node.module] if node.module else []))
-            else:
-                prefix = node.module or ""
+            prefix = _from_module(node, module, path)
             names.append(prefix)
             names += [f"{prefix}.{a.name}" for a in node.names]
     return names
@@ -190,11 +194,7 @@ def _project_imports(path: Path):
     module = _module_name(path)
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = module.split(".")[: -node.level + (1 if path.name == "__init__.py" else 0)]
-                src = ".".join(base + ([node.module] if node.module else []))
-            else:
-                src = node.module or ""
+            src = _from_module(node, module, path)
             if src.split(".")[0] in PROJECT:
                 for a in node.names:
                     yield node, src, a.name, a.asname or a.name

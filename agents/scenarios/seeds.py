@@ -92,17 +92,21 @@ TRAINING_SEED_LIMIT = SEED_RANGES["training"][1]
 MAX_TRAIN_SEED = 10**8  # train.py --seed; its sub-environments use seed .. seed + n_envs - 1
 MAX_TRAIN_ENVS = 4096  # train.py --n-envs
 
+POOL_BLOCK = 10_000_000  # seeds of a pool of the training range, unless it says otherwise
 TRAINING_POOLS: dict[str, tuple[int, int]] = {
-    "train.py": (0, MAX_TRAIN_SEED + MAX_TRAIN_ENVS),
-    "wind-rule": (300_000_000, 300_000_000 + BLOCK),
-    "release-option-train": (400_000_000, 400_000_000 + BLOCK),
-    "release-option-corner-pos": (450_000_000, 450_000_000 + BLOCK),
-    "release-option-corner-neg": (460_000_000, 460_000_000 + BLOCK),
-    "release-option-train-random": (470_000_000, 470_000_000 + BLOCK),
-    "release-option-val": (480_000_000, 480_000_000 + BLOCK),
-    "distill-plain": (500_000_000, 600_000_000),
-    "distill-corner": (600_000_000, 700_000_000),
-    "release-option-val-random": (700_000_000, 700_000_000 + BLOCK),
+    name: (first, first + size)
+    for name, first, size in (
+        ("train.py", 0, MAX_TRAIN_SEED + MAX_TRAIN_ENVS),
+        ("wind-rule", 300_000_000, POOL_BLOCK),
+        ("release-option-train", 400_000_000, POOL_BLOCK),
+        ("release-option-corner-pos", 450_000_000, POOL_BLOCK),
+        ("release-option-corner-neg", 460_000_000, POOL_BLOCK),
+        ("release-option-train-random", 470_000_000, POOL_BLOCK),
+        ("release-option-val", 480_000_000, POOL_BLOCK),
+        ("distill-plain", 500_000_000, 100_000_000),
+        ("distill-corner", 600_000_000, 100_000_000),
+        ("release-option-val-random", 700_000_000, POOL_BLOCK),
+    )
 }
 """name -> [first, end) of a pool's seeds, each inside the ``training`` range."""
 
