@@ -117,7 +117,7 @@ def stop_pool(pool) -> None:
 def process_pool(workers: int):
     """A pool of ``workers`` spawned processes (:func:`limit_threads`: one thread each, SIGINT
     ignored); if the block ends by an exception (SIGINT, SIGTERM turned into one by
-    :func:`agents.cliutil.sigterm_as_interrupt`, an error) the pool is stopped
+    :func:`deploy_env.cli.sigterm_as_interrupt`, an error) the pool is stopped
     (:func:`stop_pool`: no worker outlives the command), else shut down after its work."""
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
