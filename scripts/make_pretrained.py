@@ -11,20 +11,18 @@ refused unless ``--replace`` is given (its old files are then removed first).
 
 from __future__ import annotations
 
-import argparse
 import json
 import shutil
-import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from agents import pretrained
+from agents.evaluation import evaluate, summarize
+from agents.policies.learned import load_policy
+from agents.scenarios.files import load_scenarios
+from agents.scenarios.sets import FAMILIES, family_set_name
+from deploy_env.cli import Parser
 
-from agents import pretrained  # noqa: E402
-from agents.evaluation import evaluate, summarize  # noqa: E402
-from agents.policies.learned import load_policy  # noqa: E402
-from agents.scenarios.files import load_scenarios  # noqa: E402
-from agents.scenarios.sets import FAMILIES, family_set_name  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 TEST_EPISODES = 100
 VARIANT_OF = {"ppo": "random", "ppo-note": "note", "ppo-strong": "strong", "ppo-gusty": "gusty"}
@@ -90,7 +88,7 @@ def card(name: str, variant: str, model_dir: Path, run_dir: Path) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python scripts/make_pretrained.py", description=__doc__)
+    ap = Parser(prog="python scripts/make_pretrained.py", description=__doc__)
     ap.add_argument("--sweep", type=Path, default=Path("runs/sweep"))
     ap.add_argument("--distill", type=Path, default=Path("runs/distill"))
     ap.add_argument("--replace", action="store_true", help="replace shipped policies")

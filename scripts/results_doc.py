@@ -15,22 +15,20 @@ matplotlib).
 
 from __future__ import annotations
 
-import argparse
 import gzip
 import json
 import shutil
-import sys
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))  # run as a file: the checkout's packages
+from agents.benchmark.compare import paired_comparison
+from agents.benchmark.report import markdown_table
+from agents.scenarios.seeds import SEED_RANGES
+from deploy_env.cli import Parser
+from deploy_env.files import atomic_write
 
-from agents.benchmark.compare import paired_comparison  # noqa: E402
-from agents.benchmark.report import markdown_table  # noqa: E402
-from agents.scenarios.seeds import SEED_RANGES  # noqa: E402
-from deploy_env.files import atomic_write  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 RESULTS = ROOT / "results"
 PAGE = ROOT / "docs" / "results.md"
@@ -386,7 +384,7 @@ def readme_text() -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python scripts/results_doc.py", description=__doc__)
+    ap = Parser(prog="python scripts/results_doc.py", description=__doc__)
     ap.add_argument("--copy-runs", type=Path, help="a sweep directory to copy the records from")
     ap.add_argument("--figures", action="store_true", help="also draw the learning curves")
     ap.add_argument("--check", action="store_true", help="exit 1 if a document differs")

@@ -953,3 +953,17 @@ def test_readme_and_environment_page_observation_tables_are_the_generated_ones()
         )
         assert m is not None, f"{path} has no generated observation table between its markers"
         assert m.group(1) == table, path
+
+
+def test_the_observation_sets_are_named_once():
+    """The environment's choices of ``observation`` are the sets of the observation table, in
+    its order: a new set is its rows and its name in OBSERVATION_SETS (and its entries in the
+    compiled observe_one, with the task flag it reads), as the README's Extending says."""
+    from deploy_env.envs.config import OBSERVATIONS
+    from deploy_env.envs.observation import OBSERVATION_SETS, observation_names
+
+    assert OBSERVATIONS == tuple(OBSERVATION_SETS)
+    for name, rows in OBSERVATION_SETS.items():
+        assert (
+            task.make_config(observation=name).obs_dim == len(rows) == len(observation_names(name))
+        )

@@ -48,10 +48,10 @@ import threading
 import time
 from pathlib import Path
 
-from agents.cliutil import Parser, fail, interrupted, sigterm_as_interrupt
 from agents.policies.learned import ALGOS, canonical_algo
 from agents.scenarios.seeds import check_training_seed
 from agents.scenarios.sets import FAMILIES
+from deploy_env.cli import Parser, fail, interrupted, sigterm_as_interrupt
 from deploy_env.files import OutputPathError, atomic_write, check_output_dir
 
 MANIFEST = "sweep.json"

@@ -3,7 +3,16 @@
 One :class:`DeploymentBatch` holds N deployments as arrays and steps them with one compiled
 call, so the three environments give the same data bit for bit: the single environment is the
 batch with N = 1.  Per-episode scenarios are drawn from each sub-environment's own
-``np.random.Generator`` (seeded like Gymnasium's sub-environments: seed + i).
+``np.random.Generator`` (seeded like Gymnasium's sub-environments: seed + i), through the
+batch's scenario source (:mod:`deploy_env.envs.sources`).
+
+The module's public names are ``__all__``: the batch, its parallel-kernel switch, the info
+contract (``STEP_INFO_KEYS``, ``FINAL_INFO_KEYS``, ``SCENARIO_KEYS``) and, re-exported from
+:mod:`deploy_env.envs.config`, ``make_config``, ``validate_options``, ``TaskConfig`` and
+``RewardWeights``.  The batch's own public surface (what the environments, the evaluation loop,
+the planner and the release option use) is the table of :class:`DeploymentBatch`
+(``DeploymentBatch.SURFACE``; ``tests/test_layout.py`` checks that nothing outside this module
+uses any other attribute of a batch).
 """
 
 from __future__ import annotations
@@ -24,6 +33,8 @@ from deploy_env.envs.config import (  # noqa: F401  (make_config, validate_optio
 )
 from deploy_env.envs.observation import NOISE_ROWS, noise_std, observe_one
 from deploy_env.envs.reward import FAILURES, NPREV, TASK, reward_and_end, task_constants
+from deploy_env.envs.sources import check_source
+from deploy_env.envs.streams import STREAM_RANDOMIZE, STREAM_SENSOR_NOISE
 from deploy_env.physics.cache import NCACHE
 from deploy_env.physics.constraints import FREE, LOCK, MODE_ENGAGED
 from deploy_env.physics.integrator import (
@@ -40,13 +51,19 @@ from deploy_env.physics.kinematics import euler_321
 from deploy_env.physics.simulate import initial_state
 from deploy_env.physics.state import NU, NX, SPEED, STATE
 from deploy_env.physics.validity import NVB, state_is_physical, validity_bounds, wind_speed_bound
-from deploy_env.wind.distribution import (
-    STREAM_RANDOMIZE,
-    STREAM_SENSOR_NOISE,
-    EpisodeStreams,
-    build_wind,
-    wind_width,
-)
+from deploy_env.wind.distribution import build_wind, wind_width
+
+__all__ = [
+    "DeploymentBatch",
+    "use_parallel_kernel",
+    "STEP_INFO_KEYS",
+    "FINAL_INFO_KEYS",
+    "SCENARIO_KEYS",
+    "make_config",
+    "validate_options",
+    "TaskConfig",
+    "RewardWeights",
+]
 
 # the info contract: the keys of every step's info, of the end info and of its scenario
 STEP_INFO_KEYS = ("time", "hinge_angle", "hinge_rate", "transmission_engaged", "locked", "roll_deg")
@@ -176,13 +193,69 @@ def use_parallel_kernel(parallel: bool) -> bool:
 
 
 class DeploymentBatch:
-    """N deployments as arrays; ``step`` advances all active ones by one control interval."""
+    """N deployments as arrays; ``step`` advances all active ones by one control interval.
 
-    def __init__(self, config: TaskConfig, n: int, parallel: bool = False):
+    ``source``: where each episode's scenario comes from (:mod:`deploy_env.envs.sources`;
+    None: the config's wind distribution).
+
+    Public surface (``SURFACE``; every other attribute is the compiled kernel's and may change):
+
+    ===========================================  ===============================================
+    name                                         what
+    ===========================================  ===============================================
+    ``DeploymentBatch(config, n, parallel,       N deployments of the task ``config``
+    source)``                                    (:class:`TaskConfig`, from ``make_config``)
+    ``n``, ``config``, ``source``                their number, the task, the scenario source
+    ``reset_one(i, rng, options)``               start deployment i's episode: its streams and
+                                                 winds from the source (``rng``: the
+                                                 sub-environment's generator), ``options``
+                                                 checked by ``validate_options`` pinned on top
+    ``step(actions, active)``                    one control interval of the active ones: (obs
+                                                 (N, dim) float32, reward, terminated, success,
+                                                 failure code), each (N,)
+    ``step_first(actions, active)``              the same, deployment 0's entries as Python
+                                                 scalars (the single environment)
+    ``observe()``                                every deployment's observation (N, dim) float32
+    ``step_info(i)``, ``reset_info(i)``          deployment i's info (``STEP_INFO_KEYS``; and
+                                                 its ``scenario`` after a reset)
+    ``final_info(i, success, failure_code)``     its end info (``FINAL_INFO_KEYS``); tells the
+                                                 source the episode ended
+    ``copy_slot(src, dst)``                      deployment(s) ``dst`` made exact copies of
+                                                 ``src`` (planners branch from there)
+    ``X``, ``MODE``, ``T``, ``steps``            read only: each deployment's state (N, 21),
+                                                 modes (N, 3: wing B, wing C, engaged), time (s)
+                                                 and control steps done
+    ``scenarios``                                read only: each deployment's scenario
+                                                 (``SCENARIO_KEYS``)
+    ===========================================  ===============================================
+    """
+
+    SURFACE = (
+        "n",
+        "config",
+        "source",
+        "reset_one",
+        "step",
+        "step_first",
+        "observe",
+        "step_info",
+        "reset_info",
+        "final_info",
+        "copy_slot",
+        "X",
+        "MODE",
+        "T",
+        "steps",
+        "scenarios",
+    )
+    """The attributes of a batch that code outside this module may use (the table above)."""
+
+    def __init__(self, config: TaskConfig, n: int, parallel: bool = False, source=None):
         n = checks.integer("num_envs", n, 1)
         self.config = config
         self.n = int(n)
         self.parallel = use_parallel_kernel(parallel)
+        self.source = check_source(source)
         self.base_P = config.params.pack()
         nw = wind_width(config.deadline + 2 * config.control_dt, config.turbulence_dt)
         self.X = np.zeros((n, NX))
@@ -215,8 +288,9 @@ class DeploymentBatch:
     # ---- reset
     def reset_one(self, i: int, rng: np.random.Generator, options: dict) -> None:
         cfg = self.config
-        streams = EpisodeStreams(rng)  # one draw from rng; each random part has its own child
-        scen = cfg.wind.sample(streams)
+        # one draw from rng (each random part has its own child stream), the winds from the
+        # source (by default the config's distribution: cfg.wind.sample(streams))
+        streams, scen = self.source.episode(i, rng, cfg)
         if cfg.randomize:
             extra = streams.generator(STREAM_RANDOMIZE).random(len(RANDOMIZE_DEFAULTS))
         quantities = {
@@ -394,7 +468,8 @@ class DeploymentBatch:
         return self.step_info(i) | {"scenario": public_scenario(self.scenarios[i])}
 
     def final_info(self, i: int, success: bool, failure_code: int) -> dict:
-        """The end info of an episode (keys ``FINAL_INFO_KEYS``)."""
+        """The end info of an episode (keys ``FINAL_INFO_KEYS``); the source is told the end."""
+        self.source.episode_end(i, bool(success))
         met = self.MET[i]
         values = (
             bool(success),

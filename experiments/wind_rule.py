@@ -8,7 +8,7 @@ with the thresholds and gammas chosen on 1000 *training* scenarios (seeds 3e8 + 
 ``strong-v2`` next to the best constant gamma (chosen on ``validation-strong-v2``, the 1-deg
 grid) and the oracle.  Prints a table and writes JSON (default ``results/wind_rule.json``).
 
-    python scripts/wind_rule.py [--out results/wind_rule.json] [--episodes N]
+    python -m experiments.wind_rule [--out results/wind_rule.json] [--episodes N]
 
 Bad arguments are one line on stderr (exit status 2); ``--help`` writes nothing.
 """
@@ -20,16 +20,16 @@ import json
 
 import numpy as np
 
-from agents.cliutil import Parser, fail, interrupted, sigterm_as_interrupt
 from agents.evaluation import evaluate
 from agents.policies.fixed_gamma import GammaSweep
 from agents.policies.oracle import best_constant, evaluate_oracle
 from agents.scenarios import STRONG_WIND, load_scenarios
-from agents.scenarios.seeds import check_training_seed
+from agents.scenarios.seeds import check_training_seed, pool_base
+from deploy_env.cli import Parser, fail, interrupted, sigterm_as_interrupt
 from deploy_env.files import OutputPathError, atomic_write, check_output_path
 
-PROG = "scripts/wind_rule.py"
-TRAIN_SEED0 = 300_000_000
+PROG = "experiments/wind_rule.py"
+TRAIN_SEED0 = pool_base("wind-rule")  # 3e8: the training pool of its fitting set
 
 
 def rule_gamma(wind, north_min, east_min, early, late) -> float:
