@@ -103,15 +103,20 @@ def _ci(value, ci, digits=3, sign=False) -> str:
     return f"{f.format(value)} [{f.format(ci[0])}, {f.format(ci[1])}]"
 
 
+def _seeds(p: dict) -> dict | None:
+    """The over-seeds block of a policy with several training seeds (None for one run)."""
+    return p.get("over_seeds") if len(p.get("runs", [])) > 1 else None
+
+
 def _success(p: dict) -> str:
-    seeds = p.get("over_seeds")
+    seeds = _seeds(p)
     if seeds:
         return _ci(seeds["success_mean"]["value"], seeds["success_mean"]["ci"]) + "*"
     return _ci(p["success_rate"]["value"], p["success_rate"]["ci"])
 
 
 def _return(p: dict) -> str:
-    seeds = p.get("over_seeds")
+    seeds = _seeds(p)
     if seeds:
         return f"{seeds['return_mean']['value']:.3f}*"
     return f"{p['metrics']['return']['mean']:.3f}"
@@ -241,6 +246,48 @@ def learning_curves(variant: str) -> tuple[np.ndarray, np.ndarray, np.ndarray] |
     return steps, curves.mean(axis=0), np.percentile(boot, [2.5, 97.5], axis=0)
 
 
+def profile_scores(variant: str) -> dict:
+    """Per policy of the variant's benchmark: the (runs x scenarios) matrix of returns, the
+    scores of rliable's performance profile."""
+    doc = benchmark(dict((v, t) for v, _, t in SECTIONS)[variant])
+    if doc is None:
+        return {}
+    out = {}
+    for p in doc["results"]["policies"]:
+        runs_ = doc["results"]["episodes"][p["label"]]
+        out[describe(p["label"])] = np.array([[r["return"] for r in run] for run in runs_])
+    return out
+
+
+def draw_profile(variant: str, env_id: str, plt) -> Path | None:
+    """rliable's performance profile of the variant's benchmark: the fraction of (run,
+    scenario) pairs whose return exceeds tau, with its stratified-bootstrap interval."""
+    from rliable import library as rly
+    from rliable import plot_utils
+
+    scores = profile_scores(variant)
+    if not scores:
+        return None
+    taus = np.linspace(3.0, 5.5, 51)  # a success scores about 4-5.2, a failure below -5
+    profiles, cis = rly.create_performance_profile(scores, taus, reps=2000)
+    fig, ax = plt.subplots(figsize=(7, 4), dpi=100)
+    plot_utils.plot_performance_profiles(
+        profiles, taus, performance_profile_cis=cis, ax=ax,
+        colors=dict(zip(scores, [f"C{i}" for i in range(len(scores))], strict=True)), xlabel="return ($\\tau$)",
+        ylabel="fraction with return $> \\tau$",
+    )  # fmt: skip
+    ax.set_title(
+        f"{env_id}: performance profile ({next(iter(scores.values())).shape[1]} scenarios)"
+    )
+    handles = [plt.Line2D([], [], color=c) for c in [f"C{i}" for i in range(len(scores))]]
+    ax.legend(handles, list(scores), loc="lower left", fontsize=7)
+    fig.tight_layout()
+    path = FIGURES / f"profile_{variant}.png"
+    fig.savefig(path, metadata={"Software": None})
+    plt.close(fig)
+    return path
+
+
 def draw_figures() -> list[Path]:
     import matplotlib
 
@@ -267,6 +314,9 @@ def draw_figures() -> list[Path]:
         fig.savefig(path, metadata={"Software": None})
         plt.close(fig)
         written.append(path)
+        profile = draw_profile(variant, env_id, plt)
+        if profile is not None:
+            written.append(profile)
     return written
 
 
@@ -367,6 +417,14 @@ def page() -> str:
                     f"![validation success against environment steps](figures/learning_{variant}.png)",
                     "",
                 ]
+        if doc is not None:
+            out += [
+                "rliable's performance profile of the benchmark (the fraction of (run, scenario) "
+                "pairs whose return exceeds tau; stratified bootstrap interval):",
+                "",
+                f"![performance profile](figures/profile_{variant}.png)",
+                "",
+            ]
     return "\n".join(out).rstrip() + "\n"
 
 
