@@ -23,6 +23,7 @@ def test_the_headline_policies_are_shipped():
     assert size < 5e6, f"{size / 1e6:.1f} MB shipped"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", NAMES)
 def test_a_shipped_policy_scores_its_card_on_the_first_test_scenarios(name):
     card = pretrained.card(f"pretrained:{name}")
