@@ -15,6 +15,7 @@ matplotlib).
 
 from __future__ import annotations
 
+import functools
 import gzip
 import json
 import shutil
@@ -44,10 +45,14 @@ SECTIONS = (
     ("gusty", "WingDeployGusty-v2", "gusty-v2"),
 )
 ENV_IDS = {v: env for v, env, _ in SECTIONS}
+TEST_SETS = {v: test_set for v, _, test_set in SECTIONS}
 
 
 # ------------------------------------------------------------------------------ inputs
+@functools.cache
 def benchmark(test_set: str) -> dict | None:
+    """The benchmark document of ``test_set`` (read and decompressed once; not to be
+    modified)."""
     p = RESULTS / "benchmark" / f"{test_set}.json.gz"
     return json.loads(gzip.decompress(p.read_bytes())) if p.is_file() else None
 
@@ -136,7 +141,7 @@ def union_success(res: dict) -> tuple[int, int]:
 def headline(variant: str) -> list[str]:
     """The headline table of one variant: every policy of its benchmark, the planner's row
     from its headroom, the ceiling's lower bound."""
-    doc = benchmark(dict((v, t) for v, _, t in SECTIONS)[variant])
+    doc = benchmark(TEST_SETS[variant])
     if doc is None:
         return []
     res = doc["results"]
@@ -184,7 +189,7 @@ def headline(variant: str) -> list[str]:
 def paired_lines(variant: str) -> list[str]:
     """The paired verdicts a reader asks next: the learned rows against the oracle, the
     student against the PPO seeds."""
-    doc = benchmark(dict((v, t) for v, _, t in SECTIONS)[variant])
+    doc = benchmark(TEST_SETS[variant])
     if doc is None:
         return []
     eps = doc["results"]["episodes"]
@@ -249,7 +254,7 @@ def learning_curves(variant: str) -> tuple[np.ndarray, np.ndarray, np.ndarray] |
 def profile_scores(variant: str) -> dict:
     """Per policy of the variant's benchmark: the (runs x scenarios) matrix of returns, the
     scores of rliable's performance profile."""
-    doc = benchmark(dict((v, t) for v, _, t in SECTIONS)[variant])
+    doc = benchmark(TEST_SETS[variant])
     if doc is None:
         return {}
     out = {}

@@ -173,23 +173,32 @@ def execute(
     return results  # type: ignore[return-value]
 
 
+def connect_ray(address: str, num_cpus: int) -> None:
+    """Start a Ray on this machine with ``num_cpus`` CPUs (``address`` "local") or join the
+    cluster at ``address`` ("auto" or host:port); a BenchmarkError (a ValueError) naming
+    ``--ray`` if neither works."""
+    import ray
+
+    try:
+        if address == "local":
+            ray.init(
+                num_cpus=num_cpus,
+                include_dashboard=False,
+                log_to_driver=False,
+                logging_level="ERROR",
+            )
+        else:
+            ray.init(address=address, log_to_driver=False, logging_level="ERROR")
+    except Exception as e:  # ConnectionError, ValueError, RuntimeError, ...
+        raise BenchmarkError(f"--ray {address}: cannot start or reach Ray: {e}") from None
+
+
 def _execute_ray(units, address, workers, bar):
     import ray
 
     started = False
     if not ray.is_initialized():
-        try:
-            if address == "local":
-                ray.init(
-                    num_cpus=int(workers or default_workers()),
-                    include_dashboard=False,
-                    log_to_driver=False,
-                    logging_level="ERROR",
-                )
-            else:
-                ray.init(address=address, log_to_driver=False, logging_level="ERROR")
-        except Exception as e:  # ConnectionError, ValueError, RuntimeError, ...
-            raise BenchmarkError(f"--ray {address}: cannot start or reach Ray: {e}") from None
+        connect_ray(address, int(workers or default_workers()))
         started = True
     try:
         remote = ray.remote(num_cpus=1, max_retries=2)(_ray_unit)

@@ -331,28 +331,10 @@ def run_local(todo: list[Run], train_args, workers: int, cpus: int, report) -> N
         pool.shutdown(wait=True)
 
 
-def connect_ray(address: str, cpus: int, workers: int) -> None:
-    """Start (``local``: ``workers * cpus`` CPUs here) or reach the Ray cluster at ``address``;
-    a ValueError naming ``--ray`` otherwise."""
-    import ray
-
-    try:
-        if address == "local":
-            ray.init(
-                num_cpus=workers * cpus,
-                include_dashboard=False,
-                log_to_driver=False,
-                logging_level="ERROR",
-            )
-        else:
-            ray.init(address=address, log_to_driver=False, logging_level="ERROR")
-    except Exception as e:  # ConnectionError, ValueError, RuntimeError, ...
-        raise ValueError(f"--ray {address}: cannot start or reach Ray: {e}") from None
-
-
 def run_ray(todo: list[Run], train_args, cpus: int, report) -> None:
-    """One Ray task per run (Ray connected: :func:`connect_ray`), each declaring ``cpus``
-    CPUs; Ray is shut down at the end."""
+    """One Ray task per run (Ray connected by the benchmark's
+    :func:`~agents.benchmark.executors.connect_ray`), each declaring ``cpus`` CPUs; Ray is shut
+    down at the end."""
     import ray
 
     try:
@@ -498,8 +480,10 @@ def main(argv=None) -> int:
         print_plan(plan(args), args, dry_run=True)
         return 0
     if args.ray:
+        from agents.benchmark.executors import connect_ray
+
         try:  # before anything is written: an unreachable cluster changes nothing
-            connect_ray(args.ray, args.cpus_per_run, args.workers)
+            connect_ray(args.ray, args.workers * args.cpus_per_run)
         except ValueError as e:
             raise fail(prog, str(e)) from None
     try:
