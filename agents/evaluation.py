@@ -22,12 +22,13 @@ from deploy_env.envs.batch import (
     make_config,
     validate_options,
 )
-from deploy_env.physics.constraints import MODE_ENGAGED
-from deploy_env.physics.state import STATE
+from deploy_env.envs.config import safety_steps
+from deploy_env.envs.episodes import step_episodes
 
-FINAL_KEYS = tuple(k for k in FINAL_INFO_KEYS if k != "scenario")
-"""The keys of the environment's final info that an episode record keeps: all of the env's
-``FINAL_INFO_KEYS`` but the ``scenario``."""
+FINAL_KEYS = tuple(k for k in FINAL_INFO_KEYS if k not in ("scenario", "release_deg"))
+"""The keys of the environment's final info that an episode record keeps first: all of the
+env's ``FINAL_INFO_KEYS`` but the ``scenario`` and ``release_deg`` (which the record keeps
+among the loop's keys, after ``length``)."""
 EPISODE_KEYS = FINAL_KEYS + ("return", "length", "release_deg", "truncated", "gamma")
 """The keys of an episode record, in order (the benchmark's per-episode CSV columns):
 :data:`FINAL_KEYS`, then ``return``, ``length`` (steps), ``release_deg`` and ``truncated`` from
@@ -55,8 +56,10 @@ def evaluate(
 
     ``policy.predict(obs, state=, episode_start=, deterministic=)`` as in SB3.  A policy with
     ``begin_episode(slot, scenario)`` is told which scenario each slot starts.
-    Records: the final info of the episode (FINAL_KEYS), ``return``, ``length`` (steps) and
-    ``release_deg`` (mean hinge angle at the first release of the transmission, -1 if never).
+    Records: the final info of the episode (FINAL_KEYS), ``return``, ``length`` (steps),
+    ``release_deg`` (mean hinge angle at the first release of the transmission, -1 if never)
+    and ``truncated``; the episodes end by the environments' own rules
+    (:mod:`deploy_env.envs.episodes`, truncation at :func:`~deploy_env.envs.config.safety_steps`).
     """
     cfg = make_config(**(env_kwargs or {}))
     scenarios = list(scenarios)
@@ -68,13 +71,12 @@ def evaluate(
         return []
     n = max(1, min(int(slots), len(scenarios)))
     batch = DeploymentBatch(cfg, n, parallel=parallel)
-    max_steps = cfg.max_steps + 10
+    max_steps = safety_steps(cfg)
     records: list[dict | None] = [None] * len(scenarios)
     slot_item = np.full(n, -1, dtype=np.int64)
     returns = np.zeros(n)
     active = np.zeros(n, dtype=bool)
     episode_start = np.ones(n, dtype=bool)
-    release = np.full(n, -1.0)
     begin = getattr(policy, "begin_episode", None)
     next_item = 0
 
@@ -89,7 +91,6 @@ def evaluate(
         )
         slot_item[slot] = next_item
         returns[slot] = 0.0
-        release[slot] = -1.0
         active[slot] = True
         episode_start[slot] = True
         if begin is not None:
@@ -101,7 +102,6 @@ def evaluate(
     state = None
     obs = batch.observe()
     while active.any():
-        was_engaged = batch.MODE[:, MODE_ENGAGED] != 0
         actions, state = policy.predict(
             obs, state=state, episode_start=episode_start.copy(), deterministic=deterministic
         )
@@ -109,24 +109,18 @@ def evaluate(
         a = np.asarray(actions).reshape(-1).astype(np.int64)
         if a.shape[0] != n:
             raise ValueError(f"policy returned {a.shape[0]} actions for {n} environments")
-        released_now = active & was_engaged & (a == 0) & (release < 0.0)
-        release[released_now] = np.degrees(
-            batch.X[released_now, STATE.Q9 : STATE.Q9 + 2].mean(axis=1)
-        )
-        obs, reward, terminated, success, failure = batch.step(a, active)
-        returns += reward
-        truncated = active & ~terminated & (batch.steps >= max_steps)
-        for slot in np.flatnonzero(terminated | truncated):
-            rec = batch.final_info(slot, bool(success[slot]), int(failure[slot]))
-            rec = {k: rec[k] for k in FINAL_KEYS} | {
+        step = step_episodes(batch, a, active, max_steps)
+        obs = step.obs
+        returns += step.reward
+        for slot, end in step.final.items():
+            records[slot_item[slot]] = {k: end[k] for k in FINAL_KEYS} | {
                 "return": float(returns[slot]),
                 "length": int(batch.steps[slot]),
-                "release_deg": float(release[slot]),
-                "truncated": bool(truncated[slot]),
+                "release_deg": end["release_deg"],
+                "truncated": bool(step.truncated[slot]),
             }
-            records[slot_item[slot]] = rec
             load(slot)
-        if np.any(terminated | truncated):
+        if len(step.ended):
             obs = batch.observe()  # the new episodes' first observations
     return records  # type: ignore[return-value]
 

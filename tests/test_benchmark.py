@@ -486,7 +486,8 @@ def test_episode_records_keep_every_final_info_key_of_the_env():
     while not done:
         _, _, terminated, truncated, info = env.step(1)
         done = terminated or truncated
-    assert set(FINAL_KEYS) == set(info) - {"scenario"} - set(env.reset(seed=0)[1])
+    final = set(info) - {"scenario"} - set(env.reset(seed=0)[1])
+    assert set(FINAL_KEYS) | {"release_deg"} == final
     rec = evaluate(FixedGamma(60), scenarios.load_scenarios("random-v2")[:1])[0]
     assert list(rec) == [k for k in EPISODE_KEYS if k != "gamma"]
 

@@ -967,3 +967,49 @@ def test_the_observation_sets_are_named_once():
         assert (
             task.make_config(observation=name).obs_dim == len(rows) == len(observation_names(name))
         )
+
+
+@pytest.mark.parametrize("release_step", [0, 1, 17, 60, None])
+def test_final_info_release_deg_is_the_mean_hinge_angle_at_the_first_release(release_step):
+    """``release_deg`` of the end info: the mean of the two hinge angles the step info showed
+    just before the first step whose action released an engaged transmission (deg), -1 when the
+    transmission was never released; a later engage-release does not move it; the evaluation
+    loop's record carries the same number."""
+    from agents import evaluate
+    from agents.policies.fixed_gamma import FixedGamma
+
+    env = WingDeployEnv()
+    _, info = env.reset(seed=4)
+    expected, done, t = -1.0, False, 0
+    while not done:
+        if release_step is None:
+            a = 1
+        else:
+            a = 0 if t == release_step or t == release_step + 20 else 1
+            if t == 0 and release_step == 0:
+                a = 0  # never engaged before: not a release
+        engaged = info["transmission_engaged"]
+        if engaged and a == 0 and expected < 0.0:
+            expected = math.degrees(0.5 * (info["hinge_angle"][0] + info["hinge_angle"][1]))
+        _, _, terminated, truncated, info = env.step(a)
+        done = terminated or truncated
+        t += 1
+    if release_step == 0:
+        assert expected >= 0.0  # released again at step 20, after engaging at step 1
+    assert info["release_deg"] == pytest.approx(expected, abs=1e-12)
+    rec = evaluate(FixedGamma(50), [{"seed": 4}])[0]
+    info_g = _final_info_of(FixedGamma(50), seed=4)
+    assert rec["release_deg"] == info_g["release_deg"]
+    assert rec["release_deg"] == pytest.approx(50.0, abs=3.0)
+
+
+def _final_info_of(policy, seed):
+    env = WingDeployEnv()
+    obs, _ = env.reset(seed=seed)
+    done, info, start = False, {}, True
+    while not done:
+        a, _ = policy.predict(obs[None], episode_start=np.array([start]))
+        start = False
+        obs, _, terminated, truncated, info = env.step(int(np.asarray(a).reshape(-1)[0]))
+        done = terminated or truncated
+    return info

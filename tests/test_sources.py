@@ -279,3 +279,62 @@ def test_a_new_source_is_one_class_a_stream_and_a_row(tmp_path, monkeypatch):
     Calmer.episodes = 0
     train_main(argv, source=Calmer())
     assert Calmer.episodes >= 4  # every training reset came from it
+
+
+def test_every_source_describes_itself_as_plain_data():
+    """A source's description (config.json's ``training_source``) names it and its parameters,
+    is JSON, and tells different sources apart."""
+    import json
+
+    pool = [{"seed": 5, "wind": [1.0, 2.0, 0.0]}, {"seed": 6, "wind": [0.0, -3.0, 0.0]}]
+    described = [
+        DISTRIBUTION.describe(),
+        CornerMixture(0.3).describe(),
+        CornerMixture(0.3, STRONG_CORNER).describe(),
+        CornerMixture(0.4).describe(),
+        FailureReplay(0.5, 64).describe(),
+        FailureReplay(0.5, 64, inner=CornerMixture(0.3)).describe(),
+        FixedPool(pool).describe(),
+        FixedPool(pool[:1]).describe(),
+    ]
+    texts = [json.dumps(d, sort_keys=True) for d in described]
+    assert len(set(texts)) == len(texts)
+    assert described[0] == {"name": "distribution"}
+    assert described[5]["inner"] == described[1]
+    assert all(d["name"] in SOURCES for d in described)
+
+
+@pytest.mark.slow
+def test_a_run_records_its_source_and_resumes_only_with_it(tmp_path, capsys):
+    """train.py writes the training-scenario source into config.json; ``--resume`` without it
+    (or with another) is refused before any file changes, with the same one it continues."""
+    import json
+
+    from agents.training import main as train_main
+
+    out = tmp_path / "r"
+    argv = ["--timesteps", "256", "--n-envs", "4", "--out", str(out), "--quiet"]
+    argv += [
+        "--no-final-eval",
+        "--no-progress-bar",
+        "--val-episodes",
+        "2",
+        "--checkpoint-freq",
+        "128",
+    ]
+    argv += ["--hyperparams", "n_steps:64", "batch_size:128", "n_epochs:1"]
+    train_main(argv, source=CornerMixture(0.25))
+    cfg = out / "config.json"
+    assert json.loads(cfg.read_text())["training_source"] == json.loads(
+        json.dumps(CornerMixture(0.25).describe())
+    )
+    before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    more = [*argv[: argv.index("--timesteps")], "--timesteps", "512", *argv[2:], "--resume"]
+    for source in (None, CornerMixture(0.5)):
+        with pytest.raises(SystemExit) as e:
+            train_main(more, source=source)
+        assert e.value.code == 2
+        assert "training-scenario source" in capsys.readouterr().err
+        assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+    train_main(more, source=CornerMixture(0.25))
+    assert json.loads(cfg.read_text())["resumed"]

@@ -70,6 +70,7 @@ from deploy_env.cli import (
     named_int_in,
     sigterm_as_interrupt,
 )
+from deploy_env.envs.sources import check_source
 from deploy_env.files import OutputPathError, atomic_write, check_output_dir, check_outputs
 
 DEFAULT_EVAL_EPISODES = 200
@@ -469,7 +470,9 @@ def args_record(args: argparse.Namespace) -> dict:
     return d
 
 
-def make_config(args, hp) -> dict:
+def make_config(args, hp, source=None) -> dict:
+    """The run's config.json: its environment, arguments, hyperparameters, seeds, versions and
+    training-scenario source (:meth:`~deploy_env.envs.sources.ScenarioSource.describe`)."""
     config = {
         "env_id": FAMILIES[args.variant].spec.id,
         "env_kwargs": eval_env_kwargs(hp, args.variant),
@@ -478,15 +481,35 @@ def make_config(args, hp) -> dict:
         "hyperparameters": hp,
         "seeds": seed_record(args),
         "versions": versions(),
+        "training_source": source_record(source),
     }
     cfg_path = args.out / "config.json"
     if args.resume:
         old = json.loads(cfg_path.read_text())
+        check_resumed_source(old, config["training_source"], cfg_path)
         config["started"] = old.get("started")
         config["resumed"] = list(old.get("resumed", [])) + [time.strftime("%Y-%m-%dT%H:%M:%S")]
     else:
         config["started"] = time.strftime("%Y-%m-%dT%H:%M:%S")
     return config
+
+
+def source_record(source) -> dict:
+    """The training-scenario source as config.json records it (plain JSON data)."""
+    return json.loads(json.dumps(check_source(source).describe()))
+
+
+def check_resumed_source(old: dict, mine: dict, cfg_path) -> None:
+    """--resume: the run continues from the source it was trained with (a run recorded
+    without one was trained on the variant's distribution, train.py's only source).  A
+    source's state (a replay buffer) is not saved: a resumed replay starts it empty."""
+    theirs = old.get("training_source", source_record(None))
+    if theirs != mine:
+        raise ValueError(
+            f"--resume: the run was trained with the training-scenario source {theirs} "
+            f"({cfg_path}), not {mine}; resume it with the same source "
+            "(agents.training.main(argv, source=...))"
+        )
 
 
 def report(result: dict, args) -> None:
@@ -522,7 +545,7 @@ def main(argv=None, on_validate=None, source=None) -> dict:
         t0 = time.perf_counter()
         cpu0 = time.process_time()
         try:
-            info = train(args, hp, make_config(args, hp), on_validate, source)
+            info = train(args, hp, make_config(args, hp, source), on_validate, source)
         except (FileNotFoundError, ValueError) as e:
             print(f"train.py: error: {e}", file=sys.stderr)
             raise SystemExit(2) from None

@@ -31,6 +31,9 @@ checks each declared stream and that the default source leaves every draw as it 
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
+import json
 from collections import OrderedDict
 
 import numpy as np
@@ -74,6 +77,10 @@ class CornerMixture(ScenarioSource):
 
     def episode_end(self, slot, success):
         self.inner.episode_end(slot, success)
+
+    def describe(self):
+        corner = dataclasses.asdict(self.corner)
+        return {"name": self.name, "weight": self.weight, "corner": corner} | _inner(self)
 
 
 class FailureReplay(ScenarioSource):
@@ -121,6 +128,9 @@ class FailureReplay(ScenarioSource):
     def episode_end(self, slot, success):
         self.record(int(slot), bool(success))
         self.inner.episode_end(slot, success)
+
+    def describe(self):
+        return {"name": self.name, "fraction": self.fraction, "size": self.size} | _inner(self)
 
     def record(self, slot: int, success: bool) -> None:
         """The end of slot ``slot``'s deployment (a slot this source never started: ignored)."""
@@ -178,6 +188,20 @@ class FixedPool(ScenarioSource):
         out = config.wind.sample(streams)
         out.update(validate_options({k: s[k] for k in WIND_KEYS if k in s}, config))
         return out
+
+    def describe(self):
+        text = json.dumps(self.scenarios, sort_keys=True, default=_plain)
+        digest = hashlib.sha256(text.encode()).hexdigest()[:16]
+        return {"name": self.name, "scenarios": len(self.scenarios), "digest": digest}
+
+
+def _plain(value):
+    return np.asarray(value).tolist()
+
+
+def _inner(source) -> dict:
+    """The inner source's description, where it is not the default distribution."""
+    return {} if source.inner is DISTRIBUTION else {"inner": source.inner.describe()}
 
 
 SOURCES: dict[str, type[ScenarioSource] | ScenarioSource] = {

@@ -79,6 +79,7 @@ FINAL_INFO_KEYS = (
     "slip_time",
     "slip_energy",
     "completion_time",
+    "release_deg",
     "scenario",
 )
 SCENARIO_KEYS = (
@@ -483,6 +484,7 @@ class DeploymentBatch:
             float(met[METRIC.SLIP_TIME]),
             float(met[METRIC.SLIP_ENERGY]),
             float(max(met[METRIC.T_B], met[METRIC.T_C])) if success else -1.0,
+            math.degrees(met[METRIC.Q_RELEASE]) if met[METRIC.T_RELEASE] >= 0.0 else -1.0,
             public_scenario(self.scenarios[i]),
         )
         return dict(zip(FINAL_INFO_KEYS, values, strict=True))

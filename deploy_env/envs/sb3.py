@@ -17,6 +17,7 @@ import numpy as np
 from stable_baselines3.common.vec_env import VecEnv
 
 from deploy_env import checks
+from deploy_env.envs.episodes import step_episodes
 from deploy_env.envs.vector import BatchRunner, check_batch_actions
 from deploy_env.envs.wing_deploy import check_seed
 
@@ -73,17 +74,16 @@ class WingDeploySB3VecEnv(BatchRunner, VecEnv):
             raise RuntimeError("step_wait() without step_async()")
         b = self.batch
         active = np.ones(self.n, dtype=bool)
-        obs, reward, terminated, success, failure = b.step(self._actions, active)
+        episode = step_episodes(b, self._actions, active, self.max_episode_steps)
         self._actions = None
-        truncated = ~terminated & (b.steps >= self.max_episode_steps)
-        done = terminated | truncated
+        obs, reward, truncated, done = episode.obs, episode.reward, episode.truncated, episode.done
         step = self._step_infos(masks=False)
         # one dict per sub-env: scalars as Python numbers (as the single env's info has them),
         # the 2-vectors as rows of this step's fresh arrays
         columns = [v.tolist() if v.ndim == 1 else list(v) for v in step.values()]
         infos = [dict(zip(step, row, strict=True)) for row in zip(*columns, strict=True)]
-        for i in np.flatnonzero(done):
-            infos[i].update(b.final_info(i, bool(success[i]), int(failure[i])))
+        for i, end in episode.final.items():
+            infos[i].update(end)
             infos[i]["terminal_observation"] = obs[i].copy()
             infos[i]["TimeLimit.truncated"] = bool(truncated[i])
             self._reset_and_record(i)

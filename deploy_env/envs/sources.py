@@ -58,6 +58,11 @@ class ScenarioSource:
     def episode_end(self, slot: int, success: bool) -> None:
         """Deployment ``slot``'s episode ended (success or not); nothing for the default."""
 
+    def describe(self) -> dict:
+        """What the source is, as plain JSON data (train.py records it in a run's config.json,
+        and ``--resume`` checks it): its ``name`` and the parameters that define it."""
+        return {"name": self.name}
+
 
 DISTRIBUTION = ScenarioSource()
 """The default source: the environment's own wind distribution."""

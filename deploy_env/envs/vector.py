@@ -32,6 +32,7 @@ from deploy_env.envs.config import (
     safety_steps,
     validate_options,
 )
+from deploy_env.envs.episodes import step_episodes
 from deploy_env.envs.observation import OBS_BOUND
 from deploy_env.envs.wing_deploy import check_render_mode, check_seed
 from deploy_env.physics.constraints import LOCK, MODE_ENGAGED
@@ -195,11 +196,9 @@ class WingDeployVectorEnv(BatchRunner, VectorEnv):
         if self.autoreset_mode == AutoresetMode.NEXT_STEP:
             for i in reset_now:
                 self._reset_index(i)
-        obs, reward, terminated, success, failure = b.step(a, active)
-        truncated = active & ~terminated & (b.steps >= self.max_episode_steps)
-        done = terminated | truncated
-        ended = np.flatnonzero(done)
-        end_infos = {i: b.final_info(i, bool(success[i]), int(failure[i])) for i in ended}
+        step = step_episodes(b, a, active, self.max_episode_steps)
+        obs, reward, terminated, truncated = step.obs, step.reward, step.terminated, step.truncated
+        done, ended, end_infos = step.done, step.ended, step.final
         if self.autoreset_mode == AutoresetMode.NEXT_STEP:
             infos = self._step_infos()
             for i, end in end_infos.items():

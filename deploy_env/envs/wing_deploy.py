@@ -11,6 +11,7 @@ from gymnasium import spaces
 from deploy_env import checks
 from deploy_env.envs.batch import DeploymentBatch
 from deploy_env.envs.config import known_arguments, make_config, safety_steps, validate_options
+from deploy_env.envs.episodes import step_first_episode
 from deploy_env.envs.observation import OBS_BOUND, OBS_PRIVILEGED, OBS_SENSORS
 
 
@@ -193,7 +194,8 @@ class WingDeployEnv(gym.Env):
     wing that never locked), ``I_B``, ``I_C`` (lock impulses J9, J10 of Eqs. 14-15, N m s,
     negative: they stop the wing), ``transmission_impulse`` (sum |J9|, N m s),
     ``peak_roll_deg``, ``slip_time`` (s) and ``slip_energy`` (J) of the transmission's slip
-    clutch, ``completion_time`` (-1 on failure) and ``scenario`` (wind, gust,
+    clutch, ``completion_time`` (-1 on failure), ``release_deg`` (the mean hinge angle at the
+    first release of the transmission, deg; -1 if it was never released) and ``scenario`` (wind, gust,
     turbulence, launch speed, air density, spring preload, stiffness).
 
     ## Arguments
@@ -264,12 +266,12 @@ class WingDeployEnv(gym.Env):
             when = "after the episode ended" if self._ended else "before reset()"
             raise RuntimeError(f"step() called {when}; call reset() first")
         self._action[0] = check_discrete_action(action)
-        obs, reward, done, success, failure = self._batch.step_first(self._action, self._active)
+        obs, reward, done, truncated, final = step_first_episode(
+            self._batch, self._action, self._active, self.max_episode_steps
+        )
         info = self._batch.step_info(0)
-        # safety net only: the deadline (deadline / control_dt steps) terminates every episode
-        truncated = not done and int(self._batch.steps[0]) >= self.max_episode_steps
-        if done or truncated:
-            info.update(self._batch.final_info(0, success, failure))
+        if final is not None:
+            info.update(final)
             self._needs_reset = True
             self._ended = True
         return obs, reward, done, truncated, info
