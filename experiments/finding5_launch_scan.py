@@ -4,7 +4,7 @@ The note says a backwind above 11 m/s stops LD and a front wind of 5 m/s stops U
 neither the launch speed nor the tube's elevation (docs/findings.md, finding 5).  This scan
 launches both configurations at every (speed, elevation) of the grids, without sidewind, and
 walks head and back winds up a 0.5 m/s grid to the first that stops the deployment within
-0.5 s (``paper.figures.SHORT_DEADLINE``, first attempt).  Per setting it prints the four
+0.5 s (``paper.studies.SHORT_DEADLINE``, first attempt).  Per setting it prints the four
 thresholds (m/s; "-" = none up to the top) and a summary: how many settings have the note's
 pairing (a backwind stops LD, a front wind stops UD, neither the other way) and, among them,
 the largest ratio LD backwind / UD front wind (the note's: 11 / 5 = 2.2, issue 12 asks >= 2).
@@ -21,7 +21,8 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from deploy_env import cli
-from deploy_env.paper.figures import SHORT_DEADLINE, completion, parse_set
+from deploy_env.paper.figures import parse_set
+from deploy_env.paper.studies import SHORT_DEADLINE, completion
 from deploy_env.physics.params import AircraftParams
 
 SPEEDS = (8, 9, 10, 11, 12, 13, 14, 15, 16, 18, 20)  # m/s

@@ -6,7 +6,7 @@ issue 12 on (the defaults: slip clutch, stiff-wing locks, the fuselage's flow fi
 * Fig. 4: coupling raises the largest sidewind that still completes.  "Largest completing
   sidewind" v*(gamma) is the largest v on the 0.25 m/s grid such that every grid sidewind in
   [0, v] completes (both wings locked within the 1.5 s deadline, launch at 30 m/s); it is found
-  by walking up the grid from 0 (``deploy_env.paper.figures.largest_completing_sidewind``), not by
+  by walking up the grid from 0 (``deploy_env.paper.studies.largest_completing_sidewind``), not by
   bisection, because success is not monotonic in the sidewind above the limit.
 * Fig. 4's interior maximum (issue 12, target a): the slip clutch alone (leeward wake off) gives
   it; with the leeward cross-flow wake on (the defaults) it is out of reach (strict xfail, the
@@ -31,7 +31,7 @@ import numpy as np
 import pytest
 
 from deploy_env import AircraftParams
-from deploy_env.paper.figures import (
+from deploy_env.paper.studies import (
     DEADLINE,
     FIG4_MARGIN,
     FINDING5_ELEVATION_DEG,

@@ -28,7 +28,7 @@ from agents.training.run import eval_env_kwargs, train_env_kwargs
 from deploy_env import AircraftParams
 from deploy_env.envs.config import TaskConfig, make_config
 from deploy_env.envs.variants import DEFAULT_WIND, VARIANTS, variant_kwargs
-from deploy_env.paper.figures import (
+from deploy_env.paper.studies import (
     DEADLINE,
     FIG4_BAND_DEG,
     FIG4_MARGIN,
