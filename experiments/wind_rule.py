@@ -22,7 +22,7 @@ import numpy as np
 
 from agents.evaluation import evaluate
 from agents.policies.fixed_gamma import GammaSweep
-from agents.policies.oracle import best_constant, evaluate_oracle
+from agents.policies.search.oracle import best_constant, evaluate_oracle
 from agents.scenarios import STRONG_WIND, load_scenarios
 from agents.scenarios.seeds import check_training_seed, pool_base
 from deploy_env.cli import Parser, fail, interrupted, sigterm_as_interrupt

@@ -91,7 +91,7 @@ def _main(argv=None) -> None:
     from agents.evaluation import evaluate
     from agents.policies.fixed_gamma import FixedGamma
     from agents.policies.learned import load_policy
-    from agents.policies.oracle import best_constant
+    from agents.policies.search.oracle import best_constant
     from agents.training.run import VALIDATION_RANGE, validation_scenarios
 
     scenarios = validation_scenarios(n_sel + args.episodes)

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import deploy_env  # noqa: F401  (registers the environment)
-from agents.baselines import FixedGamma
+from agents import FixedGamma
 from deploy_env.envs import observation
 from deploy_env.envs.vector import WingDeployVectorEnv
 from deploy_env.envs.wing_deploy import WingDeployEnv

@@ -13,7 +13,7 @@ from agents import benchmark, scenarios
 from agents.benchmark import cli, executors
 from agents.evaluation import EPISODE_KEYS, evaluate, summarize
 from agents.policies.fixed_gamma import FixedGamma
-from agents.policies.oracle import best_constant, evaluate_oracle
+from agents.policies.search.oracle import best_constant, evaluate_oracle
 
 TINY = ["--scenarios", "sidewind-sweep", "--episodes", "3", "--no-progress"]
 TINY += ["--validation-episodes", "4"]

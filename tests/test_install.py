@@ -90,7 +90,7 @@ def _closure(roots) -> dict[str, str]:
 def test_environment_and_fixed_gamma_import_nothing_of_the_agents_extra():
     roots = ["deploy_env", "deploy_env.envs.wing_deploy", "deploy_env.envs.vector", "agents"]
     roots += ["deploy_env.render.frame", "deploy_env.render.plots", "deploy_env.cli"]
-    roots += ["agents.scenarios", "agents.evaluation", "agents.policies.oracle"]
+    roots += ["agents.scenarios", "agents.evaluation", "agents.policies.search.oracle"]
     external = _closure(roots)
     bad = {m: by for m, by in external.items() if m in EXTRA}
     assert not bad, f"imported at module level (move into the function that needs it): {bad}"

@@ -8,7 +8,7 @@ import pytest
 
 from agents.evaluation import evaluate, scenario_options
 from agents.policies.fixed_gamma import FixedGamma
-from agents.policies.planner import NEVER, ClairvoyantPlanner
+from agents.policies.search.planner import NEVER, ClairvoyantPlanner
 from deploy_env.envs.batch import DeploymentBatch, make_config, validate_options
 from deploy_env.envs.wing_deploy import WingDeployEnv
 

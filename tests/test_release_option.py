@@ -6,10 +6,16 @@ import pytest
 from agents import FixedGamma
 from agents.evaluation import evaluate
 from agents.policies.release_option import ConstantChooser, MLPChooser, ReleaseOption
-from agents.release_option_data import FULL_GRID_DEG, GRID_DEG, early_observations, sampled, sweep
-from agents.release_option_env import ReleaseDecisionEnv
-from agents.release_option_train import paired_bootstrap, train_one, val_score
 from agents.scenarios import STRONG_WIND
+from agents.training.release_option.data import (
+    FULL_GRID_DEG,
+    GRID_DEG,
+    early_observations,
+    sampled,
+    sweep,
+)
+from agents.training.release_option.env import ReleaseDecisionEnv
+from agents.training.release_option.train import paired_bootstrap, train_one, val_score
 
 GRID = np.array([10.0, 20.0, 105.0])
 
@@ -150,7 +156,7 @@ def test_paired_bootstrap():
 
 
 def test_option_table_needs_the_wings_below_the_smallest_choice():
-    from agents.release_option_train import option_table
+    from agents.training.release_option.train import option_table
 
     obs = np.zeros((2, 7, 13))
     obs[:, 5, :2] = 0.5 / 120.0
@@ -162,7 +168,7 @@ def test_option_table_needs_the_wings_below_the_smallest_choice():
 
 
 def test_model_fingerprint_tells_models_apart():
-    from agents.release_option_data import model_fingerprint
+    from agents.training.release_option.data import model_fingerprint
 
     assert model_fingerprint() == model_fingerprint({})
     assert model_fingerprint() != model_fingerprint({"roll_limit_deg": 80.0})

@@ -119,8 +119,8 @@ def _pool_of(first: int, count: int) -> str:
 
 
 def test_every_pool_of_the_code_draws_from_its_declared_range():
-    from agents import release_option_data
     from agents.training import distill
+    from agents.training.release_option import data as release_option_data
 
     used = {}
     for pool, parts in release_option_data.POOLS.items():

@@ -18,8 +18,8 @@ from deploy_env.wind.distribution import WindDistribution
 
 # ---- the corners ------------------------------------------------------------------------------
 def test_each_user_of_a_corner_gets_the_winds_it_had():
-    from agents import release_option_data
     from agents.training import distill
+    from agents.training.release_option import data as release_option_data
 
     # the distillation pool's corner part: one side of CORNER, as it was written out
     assert distill.CORNER_WINDS == WindDistribution(backwind=(0.0, 15.0), sidewind=(16.5, 18.0))

@@ -385,7 +385,7 @@ def test_final_comparison_table(tmp_path, capsys):
         "oracle:40deg"
     ]
     # the best constant is chosen on the validation scenarios (4 here), by the one rule
-    from agents.policies.oracle import best_constant
+    from agents.policies.search.oracle import best_constant
 
     assert res["best_constant"] == {
         k: v

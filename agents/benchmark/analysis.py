@@ -18,7 +18,7 @@ import numpy as np
 from agents import stats
 from agents.benchmark.specs import PolicySpec
 from agents.evaluation import summarize
-from agents.policies.oracle import best_index
+from agents.policies.search.oracle import best_index
 
 METRICS = ("return", "completion_time", "lock_impulse", "transmission_impulse", "peak_roll_deg")
 

@@ -36,7 +36,7 @@ from agents.benchmark.specs import (
 from agents.cliutil import add_bootstrap_arguments, check_env_kwargs
 from agents.evaluation import scenario_options, summarize
 from agents.policies.fixed_gamma import gamma_grid
-from agents.policies.oracle import CONSTANT_STEP_DEG, TIE_BREAK, constant_choice
+from agents.policies.search.oracle import CONSTANT_STEP_DEG, TIE_BREAK, constant_choice
 from agents.scenarios import (
     ScenarioSet,
     env_kwargs_for,
@@ -318,8 +318,8 @@ def _set_block(sset: ScenarioSet, scenarios: list) -> dict:
 
 def choose_constant(pl: Plan, units_args: dict, run_args: dict) -> tuple[dict, list, dict]:
     """The validation phase: every gamma of the 1-deg grid on the validation scenarios, then
-    the best mean return (:func:`agents.policies.oracle.constant_choice`); the choice is read
-    from and kept in the on-disk cache (constant_cache.py) unless ``--no-cache``.  Returns
+    the best mean return (:func:`agents.policies.search.oracle.constant_choice`); the choice is
+    read from and kept in the on-disk cache (constant_cache.py) unless ``--no-cache``.  Returns
     (choice, the validation runs, the cache's record)."""
     chosen_on = _set_block(pl.validation, pl.val_scenarios)
     key = None

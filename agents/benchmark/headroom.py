@@ -14,12 +14,12 @@ run on that variant's aircraft), on the first ``--episodes`` scenarios of its te
 * **best constant**: the best of the 1-deg grid over [0, 120] deg chosen on the first
   ``--validation-episodes`` scenarios of its validation set (the honest baseline);
 * **open-loop oracle**: the best gamma of the same grid per scenario (knows the scenario);
-* **clairvoyant planner** (:class:`~agents.policies.planner.ClairvoyantPlanner`), on the first
-  ``--plan-episodes`` test scenarios, started from each scenario's oracle gamma, deciding every
-  ``--plan-every`` control steps: engage / release sequences, re-engagement included (it knows
-  the whole wind); with ``--plan-bases`` the learned models given there (memoryless, every
-  training seed) are further base continuations of its rollout, so that it is at least each
-  of them; a lower bound on the ceiling of any policy;
+* **clairvoyant planner** (:class:`~agents.policies.search.planner.ClairvoyantPlanner`), on
+  the first ``--plan-episodes`` test scenarios, started from each scenario's oracle gamma,
+  deciding every ``--plan-every`` control steps: engage / release sequences, re-engagement
+  included (it knows the whole wind); with ``--plan-bases`` the learned models given there
+  (memoryless, every training seed) are further base continuations of its rollout, so that it
+  is at least each of them; a lower bound on the ceiling of any policy;
 * with ``--plan-oracle-failures``, the planner on every test scenario the oracle fails: how
   many a closed loop saves that no gamma saves (a lower bound on the ceiling's success rate);
 * the policies of ``--policies`` (benchmark tokens, :mod:`agents.benchmark.specs`), each
@@ -43,8 +43,8 @@ import numpy as np
 
 from agents.benchmark.specs import BenchmarkError, parse_policies, prepare_learned
 from agents.evaluation import comparison_row, summarize
-from agents.policies.oracle import constant_choice, gamma_sweep, oracle_records
-from agents.policies.planner import ClairvoyantPlanner
+from agents.policies.search.oracle import constant_choice, gamma_sweep, oracle_records
+from agents.policies.search.planner import ClairvoyantPlanner
 from agents.scenarios import load_scenarios
 from agents.scenarios.sets import FAMILIES, family_set_name
 from deploy_env import checks

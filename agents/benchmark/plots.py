@@ -4,7 +4,7 @@
   wind) per policy; one point per sidewind for a sweep, 1 m/s bins otherwise.
 * ``best_gamma.png``: the best fixed gamma against the scenario's sidewind: the oracle's choice
   (if the oracle ran) and the best of the benchmarked fixed gammas (the one tie-break rule of
-  :func:`agents.policies.oracle.best_index`), coloured by the backwind.
+  :func:`agents.policies.search.oracle.best_index`), coloured by the backwind.
 * ``metric_distributions.png``: per-policy distributions (box plots) of return, completion time,
   lock impulse, transmission impulse and peak roll, and the success rates with their Wilson
   intervals.
@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from agents.benchmark.analysis import episode_values
-from agents.policies.oracle import best_index
+from agents.policies.search.oracle import best_index
 from deploy_env.files import atomic_path
 
 PLOT_FILES = ("success_vs_sidewind.png", "best_gamma.png", "metric_distributions.png")

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 from agents.evaluation import evaluate
 from agents.policies.fixed_gamma import FixedGamma, check_gamma, gamma_grid
-from agents.policies.oracle import CONSTANT_STEP_DEG, evaluate_oracle, gamma_sweep
+from agents.policies.search.oracle import CONSTANT_STEP_DEG, evaluate_oracle, gamma_sweep
 from deploy_env.envs.observation import observation_sets_by_size
 
 

@@ -11,7 +11,7 @@ find.  :class:`ReleaseOption` gives the policy that structure and still speaks t
    ``grid_deg``: the release angle gamma;
 3. from step ``k`` on it releases (action 0) once the mean hinge angle (q9 + q10) / 2 reaches
    gamma, and the release latches to the end of the episode, as
-   :class:`agents.baselines.FixedGamma` does.
+   :class:`agents.policies.fixed_gamma.FixedGamma` does.
 
 While the wings are still near the stowed position at step ``k`` (the mean angle below the
 smallest gamma of the grid) the episode is the one of ``FixedGamma(gamma)``: the option policy

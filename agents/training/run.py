@@ -43,7 +43,7 @@ from agents.policies.learned import (
     load_model,
     load_policy,
 )
-from agents.policies.oracle import best_constant, evaluate_oracle
+from agents.policies.search.oracle import best_constant, evaluate_oracle
 from agents.scenarios.seeds import SEED_RANGES, check_training_seed
 from agents.scenarios.sets import FAMILIES, family_set_name, sampled_scenarios
 from agents.training.callbacks import Run, csv_rows_until, make_callback, make_logger

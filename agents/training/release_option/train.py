@@ -9,8 +9,8 @@ Pipeline for one training seed (:func:`train_one`):
 2. **RL fine-tuning**, from the imitation weights:
    ``pg``: the exact policy gradient of the bandit's expected return ``sum_g pi(g | o) R(o, g)``
    (the full-information bandit: every arm's return is in the sweep); or ``ppo``: SB3 PPO on
-   :class:`agents.release_option_env.ReleaseDecisionEnv` (one decision per episode, reward the
-   episode return), the policy network initialised from the imitation weights.
+   :class:`agents.training.release_option.env.ReleaseDecisionEnv` (one decision per episode,
+   reward the episode return), the policy network initialised from the imitation weights.
 3. **Selection** on the validation pool (other seeds, ``STRONG_WIND``): the checkpoint with the
    highest mean validation return (the option's outcome read from the validation sweep, exact
    for k <= 5: the wings are still below 1 deg at step k).
@@ -20,7 +20,7 @@ set (``strong-v2``, ``random-v2``) next to the best constant gamma (1-deg grid o
 chosen on the validation pool) and reports success with Wilson intervals, mean return and the
 paired per-scenario return difference with a paired bootstrap interval.
 
-    python -m agents.release_option_train --seeds 0-9 --method bc+pg --k 2 --out runs/release_option/bcpg
+    python -m agents.training.release_option.train --seeds 0-9 --method bc+pg --k 2 --out runs/release_option/bcpg
 """
 
 from __future__ import annotations
@@ -34,7 +34,8 @@ import numpy as np
 from agents import FixedGamma, stats
 from agents.evaluation import comparison_row, evaluate
 from agents.policies.release_option import MLPChooser, ReleaseOption
-from agents.release_option_data import (
+from agents.scenarios import load_scenarios
+from agents.training.release_option.data import (
     CORNER_SEED0,
     FULL_GRID_DEG,
     GRID_DEG,
@@ -42,7 +43,6 @@ from agents.release_option_data import (
     pool,
     sweep,
 )
-from agents.scenarios import load_scenarios
 from deploy_env.cli import Parser
 
 METHODS = ("bc", "bc+pg", "bc+ppo", "pg")
@@ -212,7 +212,7 @@ def _ppo_finetune(torch, train, val, best, net, mean, scale, seed, steps, check,
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    from agents.release_option_env import ReleaseDecisionEnv
+    from agents.training.release_option.env import ReleaseDecisionEnv
 
     def make(i):
         def f():
@@ -366,7 +366,10 @@ def train_all(args, env_kwargs) -> tuple[dict, list]:
 
 
 def main(argv=None) -> dict:
-    ap = Parser(description=__doc__.split("\n\n")[0])
+    ap = Parser(
+        prog="python -m agents.training.release_option.train",
+        description=__doc__.split("\n\n")[0],
+    )
     ap.add_argument("--report", nargs="+", type=Path, help="print a table of results files")
     ap.add_argument("--seeds", type=_seeds, default=[0])
     ap.add_argument("--method", choices=METHODS, default="bc+pg")

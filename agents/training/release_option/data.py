@@ -182,7 +182,10 @@ def sweep(
 def main(argv=None) -> None:
     from deploy_env.cli import Parser
 
-    ap = Parser(description="fill the sweep caches of the training pools")
+    ap = Parser(
+        prog="python -m agents.training.release_option.data",
+        description="fill the sweep caches of the training pools",
+    )
     ap.add_argument("pools", nargs="*", default=list(POOLS))
     args = ap.parse_args(argv)
     for name in args.pools:

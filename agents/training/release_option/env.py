@@ -8,8 +8,8 @@ the option's latch rule (:class:`agents.policies.release_option.ReleaseOption`);
 the episode's return (all of its per-step rewards, the first ``k`` included), and it terminates.
 
 ``table`` (``(n, len(grid_deg))`` returns, with ``features``): a memo of the same outcomes from a
-cached sweep (:mod:`agents.release_option_data`), used by fast training; the tests check that it
-agrees with the simulation.
+cached sweep (:mod:`agents.training.release_option.data`), used by fast training; the tests
+check that it agrees with the simulation.
 """
 
 from __future__ import annotations
