@@ -1,6 +1,7 @@
 """Copy the headline policies into the package (``agents/pretrained/``) and write their cards.
 
     python scripts/make_pretrained.py [--sweep runs/sweep] [--distill runs/distill]
+        [--variants random note strong gusty] [--replace]
 
 Each shipped policy: the best checkpoint of a train.py run of the sweep (or a distilled
 student), its run's ``config.json``, and ``card.json`` (:mod:`agents.pretrained`), whose
@@ -25,17 +26,29 @@ from deploy_env.cli import Parser
 ROOT = Path(__file__).resolve().parents[1]
 
 TEST_EPISODES = 100
-VARIANT_OF = {"ppo": "random", "ppo-note": "note", "ppo-strong": "strong", "ppo-gusty": "gusty"}
 
 
-def shipped(sweep: Path, distill: Path) -> list[tuple[str, str, Path, Path]]:
-    """(name, variant, model directory, run directory) of every policy to ship."""
-    out = [(f"ppo/seed{k}", "random", sweep / f"random/ppo/seed{k}") for k in range(10)]
-    out += [("ppo-note/seed0", "note", sweep / "note/ppo/seed0")]
-    items = [(n, v, d / "best", d) for n, v, d in out]
-    for v, name in (("random", "student/seed0"), ("note", "student-note/seed0")):
+VARIANTS = ("random", "note", "strong", "gusty")
+
+
+def names_of(variant: str) -> tuple[str, str]:
+    """(PPO prefix, student name) of a variant's shipped policies."""
+    suffix = "" if variant == "random" else f"-{variant}"
+    return f"ppo{suffix}", f"student{suffix}/seed0"
+
+
+def shipped(sweep: Path, distill: Path, variants=("random", "note")) -> list:
+    """(name, variant, model directory, run directory) of every policy to ship: the ten PPO
+    seeds' best checkpoints of the default task, seed 0's of each other variant, and each
+    variant's student."""
+    items = []
+    for v in variants:
+        ppo, student = names_of(v)
+        for k in range(10 if v == "random" else 1):
+            d = sweep / f"{v}/ppo/seed{k}"
+            items.append((f"{ppo}/seed{k}", v, d / "best", d))
         d = distill / v / "seed0"
-        items.append((name, v, d, d))
+        items.append((student, v, d, d))
     return items
 
 
@@ -91,9 +104,16 @@ def main(argv=None) -> int:
     ap = Parser(prog="python scripts/make_pretrained.py", description=__doc__)
     ap.add_argument("--sweep", type=Path, default=Path("runs/sweep"))
     ap.add_argument("--distill", type=Path, default=Path("runs/distill"))
+    ap.add_argument(
+        "--variants",
+        nargs="+",
+        choices=VARIANTS,
+        default=["random", "note"],
+        help="the variants whose policies to ship (default: random note)",
+    )
     ap.add_argument("--replace", action="store_true", help="replace shipped policies")
     args = ap.parse_args(argv)
-    items = shipped(args.sweep, args.distill)
+    items = shipped(args.sweep, args.distill, args.variants)
     for name, _, model_dir, run_dir in items:  # every input checked before anything is written
         for f in (model_dir / "model.zip", run_dir / "config.json"):
             if not f.is_file():

@@ -43,8 +43,13 @@ for v in $variants; do variant $v; done
 
 [ -z "${NO_DOCS:-}" ] || exit 0  # NO_DOCS=1: the variants' results only
 
-# 5. the shipped policies (agents/pretrained/) and their cards
-[ -e agents/pretrained/ppo/seed0/card.json ] || $py scripts/make_pretrained.py
+# 5. the shipped policies (agents/pretrained/) and their cards, for the variants not shipped yet
+ship=()
+for v in $variants; do
+    case $v in random) name=ppo ;; *) name=ppo-$v ;; esac
+    [ -e agents/pretrained/$name/seed0/card.json ] || ship+=("$v")
+done
+[ ${#ship[@]} -eq 0 ] || $py scripts/make_pretrained.py --variants "${ship[@]}"
 
 # 6. the training records (configs, results, validation histories; no models) and the documents
 $py scripts/results_doc.py --copy-runs $runs --figures

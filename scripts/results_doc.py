@@ -45,6 +45,14 @@ SECTIONS = (
     ("gusty", "WingDeployGusty-v2", "gusty-v2"),
 )
 ENV_IDS = {v: env for v, env, _ in SECTIONS}
+ALGO_NAMES = {
+    "ppo": "PPO",
+    "a2c": "A2C",
+    "dqn": "DQN",
+    "qrdqn": "QR-DQN",
+    "ppo_lstm": "RecurrentPPO",
+}
+"""The algorithms' names in the tables (train.py's ``--algo`` -> the name in words)."""
 TEST_SETS = {v: test_set for v, _, test_set in SECTIONS}
 
 
@@ -60,6 +68,13 @@ def benchmark(test_set: str) -> dict | None:
 def headroom(variant: str) -> dict | None:
     p = RESULTS / "headroom" / f"{variant}.json"
     return json.loads(p.read_text()) if p.is_file() else None
+
+
+def algos(variant: str) -> list[str]:
+    """The algorithms with training records for ``variant`` (PPO first, then by name)."""
+    root = RESULTS / "runs" / variant
+    found = sorted(d.name for d in root.glob("*") if d.is_dir()) if root.is_dir() else []
+    return sorted(found, key=lambda a: (a != "ppo", a))
 
 
 def runs(variant: str, algo: str = "ppo") -> list[dict]:
@@ -93,14 +108,15 @@ def describe(label: str) -> str:
         return "best constant"
     if label.startswith("oracle"):
         return "open-loop oracle (1-deg grid, knows the scenario)"
-    path = label.split(":", 1)[1]
+    kind, path = label.split(":", 1)
+    algo = ALGO_NAMES.get(kind, kind)
     trained = next((v for v in ENV_IDS if f"/{v}/" in path), "random")
     where = f" (trained on `{ENV_IDS[trained]}`)"
     if "distill" in path:
         return "distilled student of the ten seeds" + where
     if path.endswith("/best"):
-        return "PPO, best checkpoints" + where
-    return "PPO, final models" + where
+        return f"{algo}, best checkpoints" + where
+    return f"{algo}, final models" + where
 
 
 def _ci(value, ci, digits=3, sign=False) -> str:
@@ -215,8 +231,8 @@ def paired_lines(variant: str) -> list[str]:
     return out
 
 
-def runs_table(variant: str) -> list[str]:
-    rr = runs(variant)
+def runs_table(variant: str, algo: str = "ppo") -> list[str]:
+    rr = runs(variant, algo)
     if not rr:
         return []
     lines = [
@@ -237,10 +253,10 @@ def runs_table(variant: str) -> list[str]:
     return lines
 
 
-def learning_curves(variant: str) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+def learning_curves(variant: str, algo: str = "ppo") -> tuple | None:
     """Validation success against environment steps: steps, mean, 95 % bootstrap interval
     over the seeds (2000 resamples, seed 0)."""
-    rr = runs(variant)
+    rr = runs(variant, algo)
     if len(rr) < 2:
         return None
     steps = np.array([e["step"] for e in rr[0]["results"]["validation_history"]])
@@ -301,16 +317,20 @@ def draw_figures() -> list[Path]:
 
     written = []
     for variant, env_id, _ in SECTIONS:
-        lc = learning_curves(variant)
-        if lc is None:
+        curves = {a: learning_curves(variant, a) for a in algos(variant)}
+        curves = {a: lc for a, lc in curves.items() if lc is not None}
+        if not curves:
             continue
-        steps, mean, (lo, hi) = lc
         fig, ax = plt.subplots(figsize=(6, 3.5), dpi=100)
-        ax.plot(steps, mean, color="C0", label="PPO, mean over seeds")
-        ax.fill_between(steps, lo, hi, color="C0", alpha=0.25, label="95 % bootstrap interval")
+        for i, (algo, (steps, mean, (lo, hi))) in enumerate(curves.items()):
+            name = ALGO_NAMES.get(algo, algo)
+            band = "95 % bootstrap interval" if len(curves) == 1 else None
+            ax.plot(steps, mean, color=f"C{i}", label=f"{name}, mean over seeds")
+            ax.fill_between(steps, lo, hi, color=f"C{i}", alpha=0.25, label=band)
         ax.set_xlabel("environment steps")
         ax.set_ylabel("validation success rate")
-        ax.set_title(f"{env_id}: {len(runs(variant))} training seeds")
+        seeds = sorted({len(runs(variant, a)) for a in curves})
+        ax.set_title(f"{env_id}: {'/'.join(map(str, seeds))} training seeds")
         ax.grid(alpha=0.3)
         ax.legend(loc="lower right")
         fig.tight_layout()
@@ -405,19 +425,8 @@ def page() -> str:
 
             out += ["### Headroom", "", markdown(hr["variants"], hr["command"].strip()), ""]
         if rr:
-            cfg = rr[0]["config"]
-            out += [
-                "### Training runs",
-                "",
-                f"`python -m agents.training.sweep --algos ppo --variants {variant} --seeds "
-                f"{rr[0]['seed']}-{rr[-1]['seed']} --out runs/sweep` (each run `python train.py "
-                f"--variant {variant} --seed K`: {cfg['hyperparameters']['n_timesteps']:,.0f} "
-                f"steps on {cfg['hyperparameters']['n_envs']} sub-environments, the checkpoint "
-                f"chosen on {cfg['args']['val_episodes']} validation scenarios):",
-                "",
-                *runs_table(variant),
-                "",
-            ]
+            for algo in algos(variant):
+                out += training_runs(variant, algo)
             if len(rr) > 1:
                 out += [
                     f"![validation success against environment steps](figures/learning_{variant}.png)",
@@ -432,6 +441,31 @@ def page() -> str:
                 "",
             ]
     return "\n".join(out).rstrip() + "\n"
+
+
+def training_runs(variant: str, algo: str) -> list[str]:
+    """The section of one algorithm's training runs of a variant: the sweep's command and the
+    table of its runs."""
+    rr = runs(variant, algo)
+    if not rr:
+        return []
+    cfg = rr[0]["config"]
+    flag = "" if algo == "ppo" else f" --algo {algo}"
+    title = (
+        "### Training runs" if algo == "ppo" else f"### Training runs: {ALGO_NAMES.get(algo, algo)}"
+    )
+    return [
+        title,
+        "",
+        f"`python -m agents.training.sweep --algos {algo} --variants {variant} --seeds "
+        f"{rr[0]['seed']}-{rr[-1]['seed']} --out runs/sweep` (each run `python train.py "
+        f"--variant {variant}{flag} --seed K`: {cfg['hyperparameters']['n_timesteps']:,.0f} "
+        f"steps on {cfg['hyperparameters']['n_envs']} sub-environments, the checkpoint "
+        f"chosen on {cfg['args']['val_episodes']} validation scenarios):",
+        "",
+        *runs_table(variant, algo),
+        "",
+    ]
 
 
 def _quote(arg: str) -> str:

@@ -298,15 +298,37 @@ def test_deployment_batch_is_used_through_its_declared_surface():
         for node, src, name, _ in _project_imports(path):
             if src == "deploy_env.envs.batch" and name not in (None, *batch_module.__all__):
                 found.append(f"{rel}:{node.lineno} imports {name}")
-        for node in ast.walk(ast.parse(text)):
-            if not isinstance(node, ast.Attribute):
-                continue
-            v = node.value
-            is_batch = (
-                isinstance(v, ast.Name)
-                and (v.id == "batch" or (v.id == "b" and "DeploymentBatch" in text))
-            ) or (isinstance(v, ast.Attribute) and v.attr in ("batch", "_batch"))
-            if is_batch and node.attr not in surface:
+        for node in _batch_attributes(text):
+            if node.attr not in surface:
+                found.append(f"{rel}:{node.lineno} {ast.unparse(node)}")
+    assert not found, found
+
+
+def _batch_attributes(text: str):
+    """The attributes of a batch in a module's source: of a name ``batch``, ``b`` where
+    DeploymentBatch is imported, or an attribute ``.batch`` / ``._batch``."""
+    for node in ast.walk(ast.parse(text)):
+        if not isinstance(node, ast.Attribute):
+            continue
+        v = node.value
+        if (
+            isinstance(v, ast.Name)
+            and (v.id == "batch" or (v.id == "b" and "DeploymentBatch" in text))
+        ) or (isinstance(v, ast.Attribute) and v.attr in ("batch", "_batch")):
+            yield node
+
+
+def test_only_the_episode_loop_steps_a_batch():
+    """deploy_env/envs/episodes.py is the one episode loop: no other module (tests aside)
+    calls a batch's ``step`` or ``step_first``, so truncation and the end info are the same for
+    the environments, the evaluation, the planner and the release option."""
+    found = []
+    for path in SCANNED:
+        rel = str(path.relative_to(ROOT))
+        if rel in ("deploy_env/envs/episodes.py", "deploy_env/envs/batch.py"):
+            continue
+        for node in _batch_attributes(path.read_text()):
+            if node.attr in ("step", "step_first"):
                 found.append(f"{rel}:{node.lineno} {ast.unparse(node)}")
     assert not found, found
 

@@ -10,7 +10,11 @@ caller                              uses
 ``WingDeployVectorEnv.step``        :func:`step_episodes`
 ``WingDeploySB3VecEnv.step_wait``   :func:`step_episodes`
 ``agents.evaluation.evaluate``      :func:`step_episodes`, its records from :attr:`EpisodeStep.final`
+the planner, the release option     :func:`step_episodes` (the planner's branches without end
+                                    info)
 ==================================  =========================================================
+
+``tests/test_layout.py`` checks that nothing else steps a batch.
 
 The rules, written once here:
 
@@ -57,13 +61,21 @@ class EpisodeStep(NamedTuple):
         return self.terminated | self.truncated
 
 
-def step_episodes(batch, actions: np.ndarray, active: np.ndarray, max_steps: int) -> EpisodeStep:
+def step_episodes(
+    batch, actions: np.ndarray, active: np.ndarray, max_steps: int, *, end_info: bool = True
+) -> EpisodeStep:
     """Step the ``active`` deployments of ``batch`` with ``actions`` (N,) int64 (one compiled
-    call); end the ones that terminate or reach ``max_steps`` steps, with their end info."""
+    call); end the ones that terminate or reach ``max_steps`` steps, with their end info
+    (``end_info=False``: none, ``final`` empty; the planner's look-ahead branches, which are
+    not episodes, and whose source is not told)."""
     obs, reward, terminated, success, failure = batch.step(actions, active)
     truncated = active & ~terminated & (batch.steps >= max_steps)
     ended = np.flatnonzero(terminated | truncated)
-    final = {int(i): batch.final_info(int(i), bool(success[i]), int(failure[i])) for i in ended}
+    final = (
+        {int(i): batch.final_info(int(i), bool(success[i]), int(failure[i])) for i in ended}
+        if end_info
+        else {}
+    )
     return EpisodeStep(obs, reward, terminated, truncated, ended, final)
 
 

@@ -183,33 +183,34 @@ def fig4_max_sidewind(fig4: dict, path: Path) -> None:
 _TITLE_57 = f"sidewind {V_REF:g} m/s from port, rigid wings"
 
 
-def fig5_deployment_time(data: dict, path: Path) -> None:
-    """Note Fig. 5: the lock times t_B, t_C against gamma at the reference sidewind."""
-    gammas = data["gamma_deg"]
+def _wing_pair(data: dict, keys, labels, ylabel: str, title: str, path: Path, floor=False):
+    """Figs. 5-6: one curve per wing (B starboard, C port) against gamma."""
     fig, axes = _figure(size=(6.8, 4.2))
     ax = axes[0, 0]
-    ax.plot(gammas, data["t_B"], color=_STBD, marker="o", ms=3, label="t_B (starboard, leeward)")
-    ax.plot(gammas, data["t_C"], color=_PORT, marker="s", ms=3, label="t_C (port, windward)")
+    for key, label, color, marker in zip(keys, labels, (_STBD, _PORT), "os", strict=True):
+        ax.plot(data["gamma_deg"], data[key], color=color, marker=marker, ms=3, label=label)
     ax.set_xlabel("gamma (deg)")
-    ax.set_ylabel("lock time (s)")
-    ax.set_title(f"note Fig. 5: deployment times; {_TITLE_57}", fontsize=9)
+    ax.set_ylabel(ylabel)
+    if floor:
+        ax.set_ylim(0, None)
+    ax.set_title(f"{title}; {_TITLE_57}", fontsize=9)
     ax.legend(fontsize=8)
     _save(fig, path)
+
+
+def fig5_deployment_time(data: dict, path: Path) -> None:
+    """Note Fig. 5: the lock times t_B, t_C against gamma at the reference sidewind."""
+    labels = ("t_B (starboard, leeward)", "t_C (port, windward)")
+    _wing_pair(data, ("t_B", "t_C"), labels, "lock time (s)", "note Fig. 5: deployment times", path)
 
 
 def fig6_lock_impulse(data: dict, path: Path) -> None:
     """Note Fig. 6: the lock impulses |I_B|, |I_C| (Eqs. 14-15) against gamma."""
-    gammas = data["gamma_deg"]
-    fig, axes = _figure(size=(6.8, 4.2))
-    ax = axes[0, 0]
-    ax.plot(gammas, data["abs_I_B"], color=_STBD, marker="o", ms=3, label="|I_B| (starboard)")
-    ax.plot(gammas, data["abs_I_C"], color=_PORT, marker="s", ms=3, label="|I_C| (port)")
-    ax.set_xlabel("gamma (deg)")
-    ax.set_ylabel("lock impulse (N m s)")
-    ax.set_ylim(0, None)
-    ax.set_title(f"note Fig. 6: lock impulses (Eqs. 14-15); {_TITLE_57}", fontsize=9)
-    ax.legend(fontsize=8)
-    _save(fig, path)
+    labels = ("|I_B| (starboard)", "|I_C| (port)")
+    title = "note Fig. 6: lock impulses (Eqs. 14-15)"
+    _wing_pair(
+        data, ("abs_I_B", "abs_I_C"), labels, "lock impulse (N m s)", title, path, floor=True
+    )
 
 
 def fig7_peak_roll(data: dict, path: Path) -> None:

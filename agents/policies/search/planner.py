@@ -42,8 +42,8 @@ from agents.evaluation import FINAL_KEYS, scenario_options
 from agents.policies.fixed_gamma import check_gamma, gamma_reached, mean_hinge_deg
 from deploy_env import checks
 from deploy_env.envs.batch import DeploymentBatch, make_config, validate_options
-from deploy_env.physics.constraints import MODE_ENGAGED
-from deploy_env.physics.state import STATE
+from deploy_env.envs.config import safety_steps
+from deploy_env.envs.episodes import step_episodes
 
 NEVER = 1e9  # a gamma never reached: "engaged from now on"
 DEFAULT_GAMMAS = tuple(float(g) for g in np.arange(0.0, 121.0, 10.0)) + (NEVER,)
@@ -103,7 +103,7 @@ class ClairvoyantPlanner:
         nb = 2 * nbase + 1  # branches: (action now, continuation) pairs and the incumbent
         batch = DeploymentBatch(cfg, 1 + nb)
         batch.reset_one(0, np.random.default_rng(int(scenario["seed"])), opts)
-        max_steps = cfg.max_steps + 10
+        max_steps = safety_steps(cfg)
         first = np.repeat(np.array([0, 1], np.int64), nbase)
         # continuation of each (action now, continuation) branch: a gamma rule (policy -1) or
         # base policy j (its gamma NEVER, unused)
@@ -113,29 +113,27 @@ class ClairvoyantPlanner:
         # the incumbent continuation: (gamma, latched, policy); initially the best branch at t = 0
         inc = (NEVER, False, -1)
         obs = batch.observe()
-        total, actions, release = 0.0, [], -1.0
+        total, actions = 0.0, []
         step = 0
-        done, success, failure = False, False, -1
+        done = False
         while not done:
             decide = step % self.every == 0 and batch.T[0] < self.horizon_s - 1e-12
             if decide:
                 a, inc = self._choose(batch, obs, branches, inc, max_steps)
             else:  # follow the chosen branch's continuation
                 a, inc = self._follow(obs[:1], inc)
-            if release < 0.0 and batch.MODE[0, MODE_ENGAGED] != 0 and a == 0:
-                release = float(np.degrees(batch.X[0, STATE.Q9 : STATE.Q9 + 2].mean()))
             act = np.zeros(1 + nb, np.int64)
             act[0] = a
             live = np.zeros(1 + nb, bool)
             live[0] = True
-            obs, r, term, succ, fail = batch.step(act, live)
-            total += float(r[0])
+            now = step_episodes(batch, act, live, max_steps)
+            obs = now.obs
+            total += float(now.reward[0])
             actions.append(a)
             step += 1
-            done = bool(term[0]) or int(batch.steps[0]) >= max_steps
-            success, failure = bool(succ[0]), int(fail[0])
-        rec = batch.final_info(0, success, failure)
-        rec = {k: rec[k] for k in FINAL_KEYS}
+            done = 0 in now.final
+        end = now.final[0]
+        rec = {k: end[k] for k in FINAL_KEYS}
         acts = np.array(actions)
         switches = int(np.count_nonzero(np.diff(acts)))
         on = np.flatnonzero(acts == 1)
@@ -144,8 +142,8 @@ class ClairvoyantPlanner:
         return rec | {
             "return": total,
             "length": step,
-            "release_deg": release,
-            "truncated": not bool(term[0]),
+            "release_deg": end["release_deg"],
+            "truncated": bool(now.truncated[0]),
             "actions": acts.tolist(),
             "switches": switches,
             "reengaged": reengaged,
@@ -204,9 +202,10 @@ class ClairvoyantPlanner:
                 latched |= gamma_reached(mean_hinge_deg(o[1:]), g)
                 act[1:] = self._continue(o[1:], g, latched, pol)
             firstly = False
-            o, r, term, _, _ = batch.step(act, live)
-            ret[live] += r[live]
-            live &= ~term & (batch.steps < max_steps)
+            branch = step_episodes(batch, act, live, max_steps, end_info=False)
+            o = branch.obs
+            ret[live] += branch.reward[live]
+            live[branch.ended] = False
         best = int(np.argmax(ret[1:]))  # the first maximum: the incumbent wins ties
         # the continuation from the next step on: the branch's gamma, its latch at the
         # decision, its policy

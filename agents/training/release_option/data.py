@@ -38,6 +38,8 @@ from agents.scenarios import STRONG_WIND, TRAINING_SEED_LIMIT, scenario_digest
 from agents.scenarios.corners import STRONG_CORNER
 from agents.scenarios.seeds import pool_base
 from deploy_env.envs.batch import DeploymentBatch, make_config, validate_options
+from deploy_env.envs.config import safety_steps
+from deploy_env.envs.episodes import step_episodes
 from deploy_env.wind.distribution import WindDistribution
 
 KMAX = 6
@@ -101,10 +103,10 @@ def early_observations(scenarios, env_kwargs=None, kmax: int = KMAX) -> np.ndarr
     out[:, 0] = batch.observe()[:n]
     engaged = np.ones(batch.n, dtype=np.int64)
     for j in range(1, kmax + 1):
-        obs, _, terminated, _, _ = batch.step(engaged, active)
-        if terminated[:n].any():
+        step = step_episodes(batch, engaged, active, safety_steps(cfg), end_info=False)
+        if step.done[:n].any():
             raise RuntimeError(f"an episode ended within {kmax} engaged steps")
-        out[:, j] = obs[:n]
+        out[:, j] = step.obs[:n]
     return out
 
 

@@ -21,6 +21,10 @@ from gymnasium import spaces
 from agents.evaluation import scenario_options
 from agents.policies.release_option import GAMMA0_DEG, OBS_Q9, OBS_Q10, check_feature_steps
 from deploy_env.envs.batch import DeploymentBatch, make_config, validate_options
+from deploy_env.envs.config import safety_steps
+from deploy_env.envs.episodes import step_episodes
+
+ONE = np.ones(1, dtype=bool)  # the one deployment of the batch, always stepped
 
 
 class ReleaseDecisionEnv(gym.Env):
@@ -95,11 +99,11 @@ class ReleaseDecisionEnv(gym.Env):
         self._return = 0.0
         engaged = np.ones(1, dtype=np.int64)
         for j in range(1, self.k + 1):
-            obs, r, terminated, _, _ = b.step(engaged, np.ones(1, dtype=bool))
-            self._return += float(r[0])
-            if terminated[0]:
+            step = step_episodes(b, engaged, ONE, safety_steps(self.config))
+            self._return += float(step.reward[0])
+            if step.final:
                 raise RuntimeError(f"scenario {self._item} ended within {self.k} engaged steps")
-            feats[j] = obs[0].copy()
+            feats[j] = step.obs[0].copy()
         self._last = feats[self.k]
         self._decision_obs = self._obs(np.concatenate([feats[s] for s in self.feature_steps]))
         return self._decision_obs, info
@@ -119,15 +123,15 @@ class ReleaseDecisionEnv(gym.Env):
         obs = self._last
         released = False
         total = self._return
-        max_steps = self.config.max_steps + 10
+        max_steps = safety_steps(self.config)
         while True:
             mean_deg = 0.5 * float(obs[OBS_Q9] + obs[OBS_Q10]) * GAMMA0_DEG
             released = released or mean_deg >= gamma or gamma <= 0.0
             act = np.array([0 if released else 1], dtype=np.int64)
-            o, r, terminated, success, failure = b.step(act, np.ones(1, dtype=bool))
-            total += float(r[0])
-            obs = o[0]
-            if terminated[0] or b.steps[0] >= max_steps:
-                info["success"] = bool(success[0])
+            step = step_episodes(b, act, ONE, max_steps)
+            total += float(step.reward[0])
+            obs = step.obs[0]
+            if step.final:
+                info["success"] = step.final[0]["success"]
                 break
         return self._decision_obs, total, True, False, info
