@@ -4,11 +4,14 @@
 # each variant with ten seeds, the shipped policies' cards and the documents.  Each stage skips
 # what exists (delete a file to redo its stage).
 # Usage: scripts/results.sh [PYTHON] [VARIANT ...]   (default .venv/bin/python; random note)
+#        ALGOS="ppo a2c" scripts/results.sh ...        (the algorithms trained and benchmarked,
+#                                                      default ppo; the student is PPO's)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 py=${1:-.venv/bin/python}
 shift || true
 variants=${*:-random note}
+algos=${ALGOS:-ppo}
 runs=runs/sweep
 mkdir -p results/benchmark results/headroom runs/distill
 
@@ -17,8 +20,10 @@ set_of() { case $1 in random) echo random-v2 ;; *) echo $1-v2 ;; esac; }
 variant() {  # VARIANT: its ten seeds, student, headroom and benchmark
     local v=$1 set
     set=$(set_of $v)
-    # 1. ten PPO seeds (train.py's defaults), two at a time
-    $py -m agents.training.sweep --algos ppo --seeds 0-9 --variants $v --out $runs
+    # 1. ten seeds of each algorithm (train.py's defaults), two at a time
+    $py -m agents.training.sweep --algos "${algos// /,}" --seeds 0-9 --variants $v --out $runs
+    local learned=() a
+    for a in $algos; do learned+=("$a:$runs/$v/$a/seed*/best" "$a:$runs/$v/$a/seed*"); done
     # 2. one student distilled from the ten seeds' best checkpoints
     local out=runs/distill/$v/seed0
     if [ ! -e "$out/model.zip" ]; then
@@ -33,7 +38,7 @@ variant() {  # VARIANT: its ten seeds, student, headroom and benchmark
         --episodes 60 --validation-episodes 1000 --plan-episodes 60 --plan-every 4 \
         --json results/headroom/$v.json &
     [ -e results/benchmark/$set.json.gz ] || $py -m agents.benchmark --policies \
-        "ppo:$runs/$v/ppo/seed*/best" "ppo:$runs/$v/ppo/seed*" "ppo:$out" oracle \
+        "${learned[@]}" "ppo:$out" oracle \
         --scenarios $set --episodes 1000 --validation-episodes 1000 --workers 1 --no-progress \
         --json results/benchmark/$set.json.gz
     wait
