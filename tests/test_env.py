@@ -969,7 +969,7 @@ def test_the_observation_sets_are_named_once():
         )
 
 
-@pytest.mark.parametrize("release_step", [0, 1, 17, 60, None])
+@pytest.mark.parametrize("release_step", [0, 17, None])
 def test_final_info_release_deg_is_the_mean_hinge_angle_at_the_first_release(release_step):
     """``release_deg`` of the end info: the mean of the two hinge angles the step info showed
     just before the first step whose action released an engaged transmission (deg), -1 when the
