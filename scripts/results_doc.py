@@ -154,9 +154,26 @@ def union_success(res: dict) -> tuple[int, int]:
     return int(done.sum()), int(done.size)
 
 
-def headline(variant: str) -> list[str]:
+def is_final_models(label: str) -> bool:
+    """A benchmark label of learned runs' final models (not best checkpoints, not a student)."""
+    kind, _, path = label.partition(":")
+    return kind in ALGO_NAMES and not path.endswith("/best") and "distill" not in path
+
+
+def ceiling(variant: str) -> float | None:
+    """The ceiling's lower bound of a variant: the share of its test scenarios that at least
+    one run of some benchmarked policy completes."""
+    doc = benchmark(TEST_SETS[variant])
+    if doc is None:
+        return None
+    n, m = union_success(doc["results"])
+    return n / m
+
+
+def headline(variant: str, compact: bool = False) -> list[str]:
     """The headline table of one variant: every policy of its benchmark, the planner's row
-    from its headroom, the ceiling's lower bound."""
+    from its headroom, the ceiling's lower bound (``compact``, the README's: without the final
+    models' rows and the ceiling's, which its caption gives)."""
     doc = benchmark(TEST_SETS[variant])
     if doc is None:
         return []
@@ -167,6 +184,8 @@ def headline(variant: str) -> list[str]:
         "|---|---:|---|---|---|---|---|",
     ]
     for p in res["policies"]:
+        if compact and is_final_models(p["label"]):
+            continue
         name = describe(p["label"])
         if p["kind"] == "best-constant":
             name += f" ({p['gamma_deg']:g} deg, chosen on {res['reference']['chosen_on']['count']} validation scenarios)"
@@ -194,11 +213,11 @@ def headline(variant: str) -> list[str]:
             f"[{lo:.3f}, {hi:.3f}] | {pl['mean_return']:.3f} | {pl['delta_return']:+.4f} "
             f"[{dlo:+.4f}, {dhi:+.4f}] | {pl['verdict']} | - |"
         )
-    n, m = union_success(res)
-    lines.append(
-        f"| ceiling's lower bound: completed by at least one run above | - | {n / m:.3f} | - | - "
-        "| - | - |"
-    )
+    if not compact:
+        lines.append(
+            f"| ceiling's lower bound: completed by at least one run above | - | "
+            f"{ceiling(variant):.3f} | - | - | - | - |"
+        )
     return lines
 
 
@@ -290,7 +309,14 @@ def draw_profile(variant: str, env_id: str, plt) -> Path | None:
     if not scores:
         return None
     taus = np.linspace(3.0, 5.5, 51)  # a success scores about 4-5.2, a failure below -5
-    profiles, cis = rly.create_performance_profile(scores, taus, reps=2000)
+    # rliable's bootstrap draws from NumPy's global generator: seeded here (and restored), so
+    # the same results draw the same figure
+    state = np.random.get_state()  # noqa: NPY002  (rliable takes no Generator)
+    np.random.seed(0)  # noqa: NPY002
+    try:
+        profiles, cis = rly.create_performance_profile(scores, taus, reps=2000)
+    finally:
+        np.random.set_state(state)  # noqa: NPY002
     fig, ax = plt.subplots(figsize=(7, 4), dpi=100)
     plot_utils.plot_performance_profiles(
         profiles, taus, performance_profile_cis=cis, ax=ax,
@@ -360,16 +386,22 @@ def seeds_table() -> list[str]:
 def readme_block() -> str:
     lines = [START, ""]
     for variant, env_id, test_set in SECTIONS:
-        rows = headline(variant)
+        rows = headline(variant, compact=True)
         if not rows:
             continue
         n = benchmark(test_set)["results"]["scenario_set"]["count"]
-        lines += [f"`{env_id}`, the first {n} scenarios of `{test_set}`:", "", *rows, ""]
+        lines += [
+            f"`{env_id}`, the first {n} scenarios of `{test_set}` (ceiling's lower bound: "
+            f"{ceiling(variant):.3f} completed by at least one run):",
+            "",
+            *rows,
+            "",
+        ]
     lines += [
         "(`*`: over the training seeds, stratified bootstrap over seeds and scenarios. A learned "
         "policy *wins* only where the paired interval of its per-scenario return difference "
-        "against the best constant lies above 0.) Every table, the commands, the training runs "
-        "and the learning curves: [docs/results.md](docs/results.md).",
+        "against the best constant lies above 0.) Every table (the final models' rows too), the "
+        "commands, the training runs and the learning curves: [docs/results.md](docs/results.md).",
         "",
         END,
     ]

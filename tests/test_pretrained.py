@@ -17,7 +17,9 @@ NAMES = pretrained.names()
 
 def test_the_headline_policies_are_shipped():
     assert [f"ppo/seed{k}" for k in range(10)] == [n for n in NAMES if n.startswith("ppo/")]
-    for name in ("ppo-note/seed0", "student/seed0", "student-note/seed0"):
+    for variant in ("note", "strong"):
+        assert f"ppo-{variant}/seed0" in NAMES and f"student-{variant}/seed0" in NAMES
+    for name in ("student/seed0",):
         assert name in NAMES
     size = sum(p.stat().st_size for p in pretrained.ROOT.rglob("*") if p.is_file())
     assert size < 5e6, f"{size / 1e6:.1f} MB shipped"
