@@ -189,7 +189,11 @@ def test_a_local_sweep_completes_and_a_second_one_trains_nothing(tmp_path):
 @pytest.mark.slow
 def test_a_killed_sweep_resumes_and_trains_nothing_twice(tmp_path):
     out = tmp_path / "sw"
-    train = TINY.replace("--timesteps 256", "--timesteps 1024")
+    # long enough after its first checkpoint (128 steps) that a loaded machine cannot finish
+    # the second run between the poll that sees the checkpoint and the kill
+    train = TINY.replace("--timesteps 256", "--timesteps 4096").replace(
+        "--eval-freq 128", "--eval-freq 1024"
+    )
     args = ["--seeds", "0-1", "--workers", "1", "--out", str(out), "--train-args", train]
     proc = subprocess.Popen(
         [sys.executable, "-m", "agents.training.sweep", *args],
@@ -217,7 +221,7 @@ def test_a_killed_sweep_resumes_and_trains_nothing_twice(tmp_path):
     assert not any(p.poll() is None for p in sweep.RUNNING)
     kept = (first / "results.json").read_bytes()
     done_steps = json.loads((second / "checkpoints/latest.json").read_text())["num_timesteps"]
-    assert 0 < done_steps < 1024
+    assert 0 < done_steps < 4096
 
     p = _sweep(*args)
     assert "1 complete, 1 resume; 1 to run" in p.stdout
@@ -226,7 +230,7 @@ def test_a_killed_sweep_resumes_and_trains_nothing_twice(tmp_path):
     assert len(cfg["resumed"]) == 1  # continued from its checkpoint, not started afresh
     log = (out / "logs/random-ppo-seed1.log").read_text()
     assert f"resuming {second}" in log
-    assert _results(out, "random/ppo/seed1")["num_timesteps"] == 1024
+    assert _results(out, "random/ppo/seed1")["num_timesteps"] == 4096
 
 
 @pytest.mark.slow
