@@ -446,7 +446,8 @@ def page() -> str:
                 "### The benchmark",
                 "",
                 f"`python -m agents.benchmark {' '.join(_quote(a) for a in meta['argv'][1:])}` "
-                f"({meta['elapsed_s'] / 60:.1f} min on {meta['workers']} workers; "
+                f"({meta['elapsed_s'] / 60:.1f} min on {meta['workers']} "
+                f"worker{'s' if meta['workers'] != 1 else ''}; "
                 f"{meta['unit_seconds'] / 3600:.2f} h in the test set's units, the validation sweep of "
                 "the constant besides):",
                 "",

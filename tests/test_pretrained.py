@@ -17,7 +17,7 @@ NAMES = pretrained.names()
 
 def test_the_headline_policies_are_shipped():
     assert [f"ppo/seed{k}" for k in range(10)] == [n for n in NAMES if n.startswith("ppo/")]
-    for variant in ("note", "strong"):
+    for variant in ("note", "strong", "gusty"):
         assert f"ppo-{variant}/seed0" in NAMES and f"student-{variant}/seed0" in NAMES
     for name in ("student/seed0",):
         assert name in NAMES

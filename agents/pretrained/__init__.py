@@ -25,9 +25,10 @@ key                        meaning
 
 The names (a glob allowed in the benchmark): ``ppo/seed0`` .. ``ppo/seed9`` (the ten default PPO
 seeds on ``WingDeploy-v2``), seed 0 of each other variant's ten (``ppo-note/seed0`` on
-``WingDeployNote-v2``, ``ppo-strong/seed0`` on ``WingDeployStrong-v2``), and a student per
-variant (``student/seed0``, ``student-note/seed0``, ``student-strong/seed0``: distilled from the
-variant's ten PPO seeds). A policy's
+``WingDeployNote-v2``, ``ppo-strong/seed0`` on ``WingDeployStrong-v2``, ``ppo-gusty/seed0`` on
+``WingDeployGusty-v2``), and a student per variant (``student/seed0``, ``student-note/seed0``,
+``student-strong/seed0``, ``student-gusty/seed0``: distilled from the variant's ten PPO seeds).
+A policy's
 actions depend on torch's CPU kernels in the last bits, so a replay on another processor may
 differ by a deployment in a hundred: the test allows one.
 """
