@@ -28,7 +28,7 @@ each declaring ``--cpus-per-run`` CPUs; the task writes the run directory at the
 driver gives, so on a cluster ``OUT`` must be on storage that every node mounts at the same
 path. ``--dry-run`` prints the plan (status and command of every run) and writes nothing.
 
-Interruption (Ctrl-C, SIGTERM): every running train.py is sent SIGINT, which keeps its last
+Interruption (Ctrl-C, SIGTERM): every running train.py is sent SIGTERM, which keeps its last
 checkpoint; the sweep exits 130 (143 for SIGTERM) and the same command resumes it. A run that
 fails is reported with its log's path; the others go on, and the exit status is 1.
 """
@@ -257,12 +257,14 @@ _LOCK = threading.Lock()
 
 
 def interrupt_running(timeout: float = 150.0) -> None:
-    """Send SIGINT to every running train.py (it keeps its last checkpoint) and wait."""
+    """Send SIGTERM to every running train.py (it stops as on Ctrl-C and keeps its last
+    checkpoint) and wait.  SIGTERM, not SIGINT: a sweep started in the background of a script
+    (``nohup ... &``) passes SIGINT on ignored to its children, SIGTERM never."""
     with _LOCK:
         procs = list(RUNNING)
     for proc in procs:
         if proc.poll() is None:
-            proc.send_signal(signal.SIGINT)
+            proc.send_signal(signal.SIGTERM)
     for proc in procs:
         try:
             proc.wait(timeout=timeout)
@@ -273,7 +275,7 @@ def interrupt_running(timeout: float = 150.0) -> None:
 
 def execute(cmd: list[str], log: str, cwd: str | None, cpus: int) -> dict:
     """Run ``cmd`` (one train.py, in a session of its own) with its output appended to
-    ``log``.  On KeyboardInterrupt (a Ray task cancelled) the child gets SIGINT and is waited
+    ``log``.  On KeyboardInterrupt (a Ray task cancelled) the child gets SIGTERM and is waited
     for; the local pool's driver does the same through :func:`interrupt_running`."""
     Path(log).parent.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -351,7 +353,7 @@ def run_ray(todo: list[Run], train_args, cpus: int, report) -> None:
                 report(refs[done[0]], ray.get(done[0]))
         except BaseException:
             for ref in pending:
-                ray.cancel(ref)  # KeyboardInterrupt in the task: its train.py gets SIGINT
+                ray.cancel(ref)  # KeyboardInterrupt in the task: its train.py gets SIGTERM
             for ref in pending:
                 try:
                     ray.get(ref, timeout=150)
