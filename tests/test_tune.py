@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from agents.policies.learned import ENV_ID
+from agents.policies.learned import ALGOS, ENV_ID
 from agents.training.hyperparams import check_hyperparams, load_hyperparams
 from agents.training.tuning import params_hyperparams, sample, yaml_params
 
@@ -54,6 +54,15 @@ def fake_train(values_of):
         return {"best_val_return": max(values), "num_timesteps": timesteps, "best_step": 0}
 
     return main
+
+
+@pytest.mark.parametrize("algo", ALGOS)
+def test_every_algorithms_defaults_are_a_point_of_its_search_space(algo):
+    """Every study enqueues its YAML's values as trial 0 (tuned alike: the defaults scored by
+    the same protocol), which needs them inside the space; and back to the same values."""
+    hp = load_hyperparams(algo)
+    back = params_hyperparams(algo, yaml_params(algo, hp))
+    assert back == {k: hp[k] for k in back}
 
 
 def test_the_defaults_map_into_the_search_space_and_back():
@@ -204,7 +213,7 @@ def test_the_search_space_draws_valid_hyperparameters():
     import random
 
     rng = random.Random(1)
-    for algo in ("ppo", "a2c", "dqn"):
+    for algo in ALGOS:
         for _ in range(20):
             hp = sample(
                 algo,

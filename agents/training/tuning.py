@@ -28,6 +28,29 @@ NETS = {
     # ppo.yml's values searched small and medium only
     "mirror": "dict(net_arch=[64], features_extractor_class=MirrorInvariant)",
 }
+# RecurrentPPO's networks (sb3-contrib's MlpLstmPolicy): an LSTM of 32 or 64 units in the
+# actor (ppo_lstm.yml's is "lstm32"), the critic an MLP on the same features, then the layers
+LSTM_NETS = {
+    f"lstm{units}{'' if arch == [64] else '_' + 'x'.join(map(str, arch))}": (
+        f"dict(net_arch={arch}, lstm_hidden_size={units}, enable_critic_lstm=False, "
+        "shared_lstm=False)"
+    )
+    for units in (32, 64)
+    for arch in ([64], [64, 64])
+}
+MIRROR_NORMALIZE = "{'norm_obs': True, 'norm_reward': False, 'mirror': True}"
+QUANTILES = 25  # QR-DQN's quantiles (qrdqn.yml), kept in every network of its space
+
+
+def nets(algo: str) -> dict:
+    """The networks (name: RL Zoo ``policy_kwargs``) the study of ``algo`` chooses from."""
+    if algo == "ppo_lstm":
+        return LSTM_NETS
+    if algo == "qrdqn":
+        return {k: f"{v[:-1]}, n_quantiles={QUANTILES})" for k, v in NETS.items()}
+    return NETS
+
+
 RDB_SCHEMES = ("sqlite", "postgresql", "mysql", "mariadb", "oracle", "mssql")
 
 
@@ -47,16 +70,17 @@ def sample(algo: str, suggest) -> dict:
             "learning_rate": suggest("learning_rate", "log", (1e-4, 3e-3)),
             "ent_coef": suggest("ent_coef", "cat", [0.0, 1e-4, 1e-3, 1e-2]),
             "clip_range": suggest("clip_range", "cat", [0.1, 0.2, 0.3]),
-            "policy_kwargs": NETS[suggest("net", "cat", list(NETS))],
         }
+        hp["policy_kwargs"] = _suggest_net(algo, suggest)
     elif algo == "a2c":
         hp = {
             "n_steps": suggest("n_steps", "cat", [5, 8, 16, 32]),
             "gamma": suggest("gamma", "cat", [0.98, 0.99, 0.995, 0.999]),
             "gae_lambda": suggest("gae_lambda", "cat", [0.9, 0.95, 1.0]),
             "learning_rate": suggest("learning_rate", "log", (1e-4, 3e-3)),
-            "ent_coef": suggest("ent_coef", "log", (1e-6, 1e-2)),
-            "policy_kwargs": NETS[suggest("net", "cat", list(NETS))],
+            # PPO's choices: 0 (a2c.yml's, RL Zoo's) is one of them
+            "ent_coef": suggest("ent_coef", "cat", [0.0, 1e-4, 1e-3, 1e-2]),
+            "policy_kwargs": _suggest_net(algo, suggest),
         }
     else:  # dqn, qrdqn
         hp = {
@@ -67,16 +91,24 @@ def sample(algo: str, suggest) -> dict:
             "target_update_interval": suggest("target_update_interval", "cat", [500, 1000, 5000]),
             "exploration_fraction": suggest("exploration_fraction", "cat", [0.05, 0.1, 0.2]),
             "exploration_final_eps": suggest("exploration_final_eps", "cat", [0.0, 0.01, 0.02]),
-            "policy_kwargs": NETS[suggest("net", "cat", list(NETS))],
+            "policy_kwargs": _suggest_net(algo, suggest),
         }
+    if "MirrorInvariant" in hp["policy_kwargs"]:
+        # the invariant network needs mirror-symmetric normalization statistics (as ppo.yml)
+        hp["normalize"] = MIRROR_NORMALIZE
     if "learning_rate" in hp and suggest("lr_schedule", "cat", ["constant", "linear"]) == "linear":
         hp["learning_rate"] = f"lin_{hp['learning_rate']:.3g}"
     return hp
 
 
-def _net_name(policy_kwargs) -> str | None:
+def _suggest_net(algo: str, suggest) -> str:
+    choices = nets(algo)
+    return choices[suggest("net", "cat", list(choices))]
+
+
+def _net_name(algo: str, policy_kwargs) -> str | None:
     text = str(policy_kwargs).replace(" ", "")
-    for name, value in NETS.items():
+    for name, value in nets(algo).items():
         if value.replace(" ", "") == text:
             return name
     return None
@@ -92,7 +124,7 @@ def yaml_params(algo: str, hp: dict) -> dict:
     values = {
         "learning_rate": float(lr[4:]) if linear else float(lr),
         "lr_schedule": "linear" if linear else "constant",
-        "net": _net_name(hp.get("policy_kwargs", NETS["small"])),
+        "net": _net_name(algo, hp.get("policy_kwargs", NETS["small"])),
     }
     params: dict = {}
 
