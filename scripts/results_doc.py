@@ -3,7 +3,9 @@
 Every number of the page comes from a committed file: ``results/benchmark/<set>.json.gz`` (the
 benchmark's ``--json``), ``results/headroom/<variant>.json`` (the headroom command's) and
 ``results/runs/<variant>/<algo>/seed<k>/`` (each training run's ``config.json`` and
-``results.json``, copied from the sweep with ``--copy-runs``). ``scripts/results.sh`` writes them
+``results.json``, copied from the sweep with ``--copy-runs``) and ``results/tune_<algo>_v2/``
+(each algorithm's Optuna study: ``trials.csv`` and ``best.yml`` of ``scripts/tune.py``, and the
+output of ``scripts/tune_rescore.py`` in ``rescore.txt``). ``scripts/results.sh`` writes them
 all; ``tests/test_docs_results.py`` checks that the page and the README's block are the ones
 this script generates from them.
 
@@ -15,9 +17,11 @@ matplotlib).
 
 from __future__ import annotations
 
+import csv
 import functools
 import gzip
 import json
+import re
 import shutil
 from pathlib import Path
 
@@ -63,6 +67,12 @@ def benchmark(test_set: str) -> dict | None:
     modified)."""
     p = RESULTS / "benchmark" / f"{test_set}.json.gz"
     return json.loads(gzip.decompress(p.read_bytes())) if p.is_file() else None
+
+
+def studies() -> dict[str, Path]:
+    """The committed tuning studies, algorithm -> its directory (PPO first, then by name)."""
+    found = {d.name[len("tune_") : -len("_v2")]: d for d in RESULTS.glob("tune_*_v2") if d.is_dir()}
+    return {a: found[a] for a in sorted(found, key=lambda a: (a != "ppo", a))}
 
 
 def headroom(variant: str) -> dict | None:
@@ -426,6 +436,7 @@ def page() -> str:
         "Torch's CPU kernels differ across processors, so the same command trains a different "
         "policy on another machine; compare distributions over seeds, not single runs.",
         "",
+        *tuning_section(),
     ]
     for variant, env_id, test_set in SECTIONS:
         doc = benchmark(test_set)
@@ -497,6 +508,76 @@ def training_runs(variant: str, algo: str) -> list[str]:
         f"chosen on {cfg['args']['val_episodes']} validation scenarios):",
         "",
         *runs_table(variant, algo),
+        "",
+    ]
+
+
+RESCORED = re.compile(
+    r"trial +(\d+) \((\w+)\): study value (\S+), fresh (\S+), vs best constant (\S+) "
+    r"\[(\S+), (\S+)\](?:, vs defaults (\S+) \[(\S+), (\S+)\])?"
+)
+
+
+def study_row(algo: str, d: Path) -> str:
+    """One algorithm's row of the tuning table, from its study's files."""
+    with open(d / "trials.csv", newline="", encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    states = [r["state"] for r in rows]
+    best = max((r for r in rows if r["state"] == "complete"), key=lambda r: float(r["value"]))
+    default = next((r for r in rows if r["source"] == "defaults"), None)
+    hours = sum(float(r["seconds"]) for r in rows) / 3600
+    counts = " / ".join(str(states.count(s)) for s in ("complete", "pruned", "fail"))
+    cells = [
+        ALGO_NAMES.get(algo, algo),
+        counts,
+        f"{hours:.2f}",
+        f"{float(default['value']):.3f}" if default else "-",
+        f"{best['trial']}: {float(best['value']):.3f}",
+        f"{float(best['value']) - float(default['value']):+.3f}" if default else "-",
+    ]
+    fresh = {}
+    if (d / "rescore.txt").is_file():
+        for m in RESCORED.finditer((d / "rescore.txt").read_text()):
+            fresh[m.group(1)] = m.groups()
+    if best["trial"] in fresh:
+        g = fresh[best["trial"]]
+        cells.append(f"{float(g[3]):.3f}")
+        cells.append(f"{g[4]} [{g[5]}, {g[6]}]")
+        cells.append(f"{g[7]} [{g[8]}, {g[9]}]" if g[7] else "-")
+    else:
+        cells += ["-", "-", "-"]
+    return "| " + " | ".join(cells) + " |"
+
+
+def tuning_section() -> list[str]:
+    """Every algorithm's study: the protocol (one for all) and a row per algorithm."""
+    found = studies()
+    if not found:
+        return []
+    return [
+        "## Hyperparameters: every algorithm tuned alike",
+        "",
+        "Each algorithm's values (`agents/hyperparams/<algo>.yml`, where the study's numbers "
+        "are written beside them) come from an Optuna study of the same budget: "
+        "`python scripts/tune.py --algo ALGO --trials 20 --total-trials 20 --timesteps 300000 "
+        "--reports 6 --val-episodes 200 --seed 0 --prune-startup 5 --prune-warmup 3 --storage "
+        "runs/tune_ALGO_v2/study.journal --study-name tune_ALGO_v2 --out runs/tune_ALGO_v2`: "
+        "TPE sampler, median pruner, the YAML's values before the study enqueued as trial 0; a "
+        "trial trains 300,000 steps (seed 0) and its value is the best of its validations' mean "
+        "returns on the first 200 `validation-random-v2` scenarios. That maximum is biased "
+        "upwards, so `python scripts/tune_rescore.py --out runs/tune_ALGO_v2` scores each "
+        "completed trial's best model again on validation scenarios 200..1199 (paired 95 % "
+        "intervals).",
+        "",
+        "| algorithm | trials (complete / pruned / failed) | trials' wall-clock (h) | "
+        "defaults' value | best trial: value | best - defaults | best, re-scored | "
+        "re-scored vs best constant | re-scored vs defaults |",
+        "|---|---|---:|---:|---|---:|---:|---|---|",
+        *(study_row(a, d) for a, d in found.items()),
+        "",
+        "The PPO study ran before the mirror-invariant network and with narrower training "
+        "winds (`agents/hyperparams/ppo.yml` says what was kept of it); the others ran on "
+        "`WingDeploy-v2` as it is, each in its algorithm's space (`agents/training/tuning.py`).",
         "",
     ]
 

@@ -58,3 +58,28 @@ def test_the_readme_is_a_guide_in_the_newcomers_order():
     assert heads["## The environment"] < 100 and heads["## Results"] < 150
     text = "\n".join(lines)
     assert not re.search(r"\bissue \d+|\b[0-9a-f]{7,40}\b(?![\w.])", text), "history in README"
+
+
+def test_a_studys_row_counts_its_trials_and_takes_the_best_completed_one(tmp_path):
+    doc = _results_doc()
+    (tmp_path / "trials.csv").write_text(
+        "trial,state,value,seconds,source\n"
+        "0,complete,3.5,100,defaults\n"
+        "1,pruned,4.5,50,sampler\n"  # a pruned trial's value is not the study's best
+        "2,complete,4.0,200,sampler\n"
+        "3,fail,nan,10,sampler\n"
+    )
+    (tmp_path / "rescore.txt").write_text(
+        "validation-random-v2 scenarios 200..1199 ...: 3.8000\n"
+        "trial   0 (defaults): study value 3.5000, fresh 3.6000, vs best constant -0.2000 "
+        "[-0.3000, -0.1000]\n"
+        "trial   2 (sampler): study value 4.0000, fresh 3.9000, vs best constant +0.1000 "
+        "[+0.0100, +0.2000], vs defaults +0.3000 [+0.1000, +0.5000]\n"
+    )
+    row = doc.study_row("a2c", tmp_path)
+    assert row == (
+        "| A2C | 2 / 1 / 1 | 0.10 | 3.500 | 2: 4.000 | +0.500 | 3.900 | "
+        "+0.1000 [+0.0100, +0.2000] | +0.3000 [+0.1000, +0.5000] |"
+    )
+    (tmp_path / "rescore.txt").unlink()
+    assert doc.study_row("a2c", tmp_path).endswith("| +0.500 | - | - | - |")
