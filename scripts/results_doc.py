@@ -129,6 +129,18 @@ def describe(label: str) -> str:
     return f"{algo}, final models" + where
 
 
+def training_cpu_hours(label: str) -> float | None:
+    """The training CPU-hours of a benchmark row's runs (a sweep's seeds: all of train.py's
+    CPU, its validations and final comparison included); None for a row that was not trained
+    by the sweep (the constant, the oracle, the student)."""
+    kind, _, path = label.partition(":")
+    if "runs/sweep/" not in path:
+        return None
+    trained = next((v for v in ENV_IDS if f"/{v}/" in path), "random")
+    rr = runs(trained, kind)
+    return sum(r["results"]["total_cpu_seconds"] for r in rr) / 3600 if rr else None
+
+
 def _ci(value, ci, digits=3, sign=False) -> str:
     f = f"{{:{'+' if sign else ''}.{digits}f}}"
     return f"{f.format(value)} [{f.format(ci[0])}, {f.format(ci[1])}]"
@@ -190,9 +202,10 @@ def headline(variant: str, compact: bool = False) -> list[str]:
     res = doc["results"]
     lines = [
         "| policy | runs | success [95 % CI] | return | Δ return vs best constant [95 % CI] | "
-        "verdict | Δ success [95 % CI] |",
-        "|---|---:|---|---|---|---|---|",
+        "verdict | Δ success [95 % CI] |" + ("" if compact else " training CPU-h |"),
+        "|---|---:|---|---|---|---|---|" + ("" if compact else "---:|"),
     ]
+    blank = "" if compact else " - |"
     for p in res["policies"]:
         if compact and is_final_models(p["label"]):
             continue
@@ -208,8 +221,10 @@ def headline(variant: str, compact: bool = False) -> list[str]:
         else:
             delta, verdict, sdelta = "-", "reference", "-"
         runs_ = len(p.get("runs", [])) or 1
+        cpu = None if compact else training_cpu_hours(p["label"])
         lines.append(
             f"| {name} | {runs_} | {_success(p)} | {_return(p)} | {delta} | {verdict} | {sdelta} |"
+            + (blank if cpu is None else f" {cpu:.2f} |")
         )
     hr = headroom(variant)
     if hr and hr["variants"][0]["planner_rows"]:
@@ -221,12 +236,12 @@ def headline(variant: str, compact: bool = False) -> list[str]:
             f"| clairvoyant planner (knows the wind; first {pl['episodes']} scenarios, where the "
             f"best constant completes {c['success_rate']:.3f}) | 1 | {pl['success_rate']:.3f} "
             f"[{lo:.3f}, {hi:.3f}] | {pl['mean_return']:.3f} | {pl['delta_return']:+.4f} "
-            f"[{dlo:+.4f}, {dhi:+.4f}] | {pl['verdict']} | - |"
+            f"[{dlo:+.4f}, {dhi:+.4f}] | {pl['verdict']} | - |" + blank
         )
     if not compact:
         lines.append(
             f"| ceiling's lower bound: completed by at least one run above | - | "
-            f"{ceiling(variant):.3f} | - | - | - | - |"
+            f"{ceiling(variant):.3f} | - | - | - | - |" + blank
         )
     return lines
 
@@ -451,6 +466,10 @@ def page() -> str:
                 "### Headline",
                 "",
                 *headline(variant),
+                "",
+                "Training CPU-h: the CPU time of all the row's train.py runs (training, their "
+                "validations and final comparison); a best-checkpoint row and its final-model row "
+                "are the same runs.",
                 "",
                 *paired_lines(variant),
                 "",
