@@ -4,8 +4,9 @@ Within a mode the motion is smooth, and classical RK4 is used with a sub-step ``
 the stiffest mode present (``default_substep``).  At the end of each sub-step the event
 functions are evaluated; a sign change is located inside the step by the Illinois variant of
 regula falsi on the *integrator's own* partial step (so the located state is the one RK4
-produces, to 1e-12 s), the step is cut there, the event applied (constraints.py) and the
-integration continues.  A crossing that turns back inside the step shows no sign change at its
+produces, to 1e-12 s), the step is cut there (on the partial step the location ended with,
+kept rather than integrated again), the event applied (constraints.py) and the integration
+continues.  A crossing that turns back inside the step shows no sign change at its
 ends: a hinge angle's turning point (the sign change of u_i) is located too, and the earliest
 of the functions that are >= 0 at the cut is taken (``_hidden_angle_crossing``,
 ``_earliest_crossing``; docs/MODEL.md, "Crossings that turn back inside a step").
@@ -276,12 +277,16 @@ def angle_event_rate(k, x):
 
 
 @njit(cache=True)
-def _locate(k, x, t, h, ga, gb, P, W, mode, rigid, sched, turn, k1):
-    """Illinois regula falsi for the crossing of event k in (0, h]; returns the right end.
+def _locate(k, x, t, h, ga, gb, P, W, mode, rigid, sched, turn, k1, yh, wh, yb):
+    """Illinois regula falsi for the crossing of event k in (0, h]; returns the right end b
+    and the clutch's work over (0, b], with the state at b in ``yb``.
 
     ``turn``: the function is minus the rate of hinge-angle event k (``angle_event_rate``),
     whose crossing is the turning point (maximum) of that event function.  ``k1``: x'(x, t),
-    the first stage of every partial step."""
+    the first stage of every partial step.  ``yh``, ``wh``: the state at h and the work over
+    (0, h] (the caller has them); the partial step to b is the one the bracket's end was
+    evaluated at, so the caller cuts the step there without integrating it again (``yb`` may be
+    ``yh``)."""
     a = 0.0
     b = h
     fa = ga
@@ -289,6 +294,8 @@ def _locate(k, x, t, h, ga, gb, P, W, mode, rigid, sched, turn, k1):
     side = 0
     y = np.empty(NX)
     at_y = new_cache()
+    yb[:] = yh  # (a copy onto itself when yb is yh)
+    wb = wh
     for _ in range(100):
         if b - a <= TIME_TOL:
             break
@@ -298,7 +305,7 @@ def _locate(k, x, t, h, ga, gb, P, W, mode, rigid, sched, turn, k1):
         # at least TIME_TOL / 2 inside the bracket: a root next to one end is closed in by a
         # point on its far side, not crept up on from one side (regula falsi's slow end game)
         c = min(max(c, a + 0.5 * TIME_TOL), b - 0.5 * TIME_TOL)
-        rk4_from_k1(x, t, c, P, W, mode, rigid, k1, y)
+        wc = rk4_from_k1(x, t, c, P, W, mode, rigid, k1, y)
         if turn:
             fc = -angle_event_rate(k, y)
         else:
@@ -306,6 +313,8 @@ def _locate(k, x, t, h, ga, gb, P, W, mode, rigid, sched, turn, k1):
         if fc >= 0.0:
             b = c
             fb = fc
+            yb[:] = y
+            wb = wc
             if side == 1:
                 fa *= 0.5
             side = 1
@@ -315,25 +324,26 @@ def _locate(k, x, t, h, ga, gb, P, W, mode, rigid, sched, turn, k1):
             if side == -1:
                 fb *= 0.5
             side = -1
-    return b
+    return b, wb
 
 
 @njit(cache=True)
-def _hidden_angle_crossing(k, x, xn, t, h, g0k, P, W, mode, rigid, sched, k1):
+def _hidden_angle_crossing(k, x, xn, wn, t, h, g0k, P, W, mode, rigid, sched, k1, yk):
     """The crossing of hinge-angle event k (LOCK or STOP of a free hinge) that the sub-step's
     ends do not show: q_i passes its stop (or gamma0) and turns back inside (0, h), so the event
     function is < 0 at both ends.  Its rate turning from > 0 to < 0 brackets its maximum; if
     the function is >= 0 there, the first crossing lies in (0, t_max].  Returns its located
-    time, or -1.0 if there is none."""
+    time and the clutch's work up to it (the state there in ``yk``), or -1.0 if there is none.
+    ``xn``, ``wn``: the state at h and the work over the sub-step."""
     if k >= EV_LEAVE_STOP:
-        return -1.0
+        return -1.0, 0.0
     wing = k - EV_LOCK if k < EV_STOP else k - EV_STOP
     if mode[wing] != FREE:
-        return -1.0
+        return -1.0, 0.0
     r0 = angle_event_rate(k, x)
     r1 = angle_event_rate(k, xn)
     if not (r0 > 0.0 and r1 < 0.0):
-        return -1.0
+        return -1.0, 0.0
     # far from the crossing, the turn cannot reach it: over the step the function rises above
     # its larger end value by less than h (|r0| + |r1|) + h^2 |g''(0)| (a Taylor bound with a
     # factor of two on each term) plus TURN_MARGIN for the higher terms; then there is no
@@ -342,39 +352,42 @@ def _hidden_angle_crossing(k, x, xn, t, h, g0k, P, W, mode, rigid, sched, k1):
     accel = k1[STATE.U + SPEED.U9 + wing]
     reach = h * (r0 - r1) + h * h * abs(accel) + TURN_MARGIN
     if max(g0k, g1k) + reach < 0.0:
-        return -1.0
-    t_max = _locate(k, x, t, h, -r0, -r1, P, W, mode, rigid, sched, True, k1)
-    y = np.empty(NX)
-    rk4_from_k1(x, t, t_max, P, W, mode, rigid, k1, y)
-    g_max = _angle_event(k, y, P, mode)
+        return -1.0, 0.0
+    t_max, w_max = _locate(k, x, t, h, -r0, -r1, P, W, mode, rigid, sched, True, k1, xn, wn, yk)
+    g_max = _angle_event(k, yk, P, mode)  # yk: the state at t_max
     if g_max < 0.0:
-        return -1.0
-    return _locate(k, x, t, t_max, g0k, g_max, P, W, mode, rigid, sched, False, k1)
+        return -1.0, 0.0
+    return _locate(k, x, t, t_max, g0k, g_max, P, W, mode, rigid, sched, False, k1, yk, w_max, yk)
 
 
 @njit(cache=True)
-def _earliest_crossing(first, th, x, t, g0, g1, P, W, mode, rigid, sched, k1):
+def _earliest_crossing(first, th, x, t, g0, g1, P, W, mode, rigid, sched, k1, ycut, wcut):
     """The step is cut at th for event ``first``; an event function that is < 0 at both ends of
     the sub-step but >= 0 at th crossed unseen before th (and turned back): it comes first.
-    Located on (0, th] and repeated until no function has crossed before the cut."""
-    y = np.empty(NX)
+    Located on (0, th] and repeated until no function has crossed before the cut.  ``ycut``,
+    ``wcut``: the state at th and the work up to it, updated with the cut; returns the event,
+    the cut and the work."""
     g = np.empty(NE)
+    yk = np.empty(NX)
     at_y = new_cache()
     for _ in range(NE):
-        rk4_from_k1(x, t, th, P, W, mode, rigid, k1, y)
         clear(at_y)
-        all_events(y, t + th, P, W, mode, rigid, sched, g, at_y)
+        all_events(ycut, t + th, P, W, mode, rigid, sched, g, at_y)
         earlier = False
         for k in range(NE):
             if k != first and g0[k] < 0.0 and g1[k] < 0.0 and g[k] >= 0.0:
-                tk = _locate(k, x, t, th, g0[k], g[k], P, W, mode, rigid, sched, False, k1)
+                tk, wk = _locate(
+                    k, x, t, th, g0[k], g[k], P, W, mode, rigid, sched, False, k1, ycut, wcut, yk
+                )
                 if tk < th:
                     first = k
                     th = tk
+                    ycut[:] = yk
+                    wcut = wk
                     earlier = True
         if not earlier:
             break
-    return first, th
+    return first, th, wcut
 
 
 @njit(cache=True)
@@ -618,6 +631,8 @@ def advance(x, mode, met, t, t_end, P, W, dt, sched, cache=None):
     g1 = np.empty(NE)
     xn = np.empty(NX)
     k1 = np.empty(NX)
+    yk = np.empty(NX)  # the state at a located crossing
+    ycut = np.empty(NX)  # the state at the cut (the earliest crossing)
     at_end = new_cache()  # the assembly at the sub-step's end, if its events needed one
     guard = 0
     fresh = False  # g0 must be evaluated (after an event or at the start)
@@ -634,18 +649,27 @@ def advance(x, mode, met, t, t_end, P, W, dt, sched, cache=None):
         all_events(xn, t + h, P, W, mode, rigid, sched, g1, at_end)
         first = -1
         th = h
+        wcut = work
         for k in range(NE):
             if g0[k] < 0.0 and g1[k] >= 0.0:
-                tk = _locate(k, x, t, h, g0[k], g1[k], P, W, mode, rigid, sched, False, k1)
+                tk, wk = _locate(
+                    k, x, t, h, g0[k], g1[k], P, W, mode, rigid, sched, False, k1, xn, work, yk
+                )
             elif g0[k] < 0.0:
-                tk = _hidden_angle_crossing(k, x, xn, t, h, g0[k], P, W, mode, rigid, sched, k1)
+                tk, wk = _hidden_angle_crossing(
+                    k, x, xn, work, t, h, g0[k], P, W, mode, rigid, sched, k1, yk
+                )
             else:
                 continue
             if tk >= 0.0 and (first < 0 or tk < th):
                 first = k
                 th = tk
+                ycut[:] = yk
+                wcut = wk
         if first >= 0:
-            first, th = _earliest_crossing(first, th, x, t, g0, g1, P, W, mode, rigid, sched, k1)
+            first, th, wcut = _earliest_crossing(
+                first, th, x, t, g0, g1, P, W, mode, rigid, sched, k1, ycut, wcut
+            )
         if first < 0:
             x[:] = xn
             if at_end[CACHE.VALID] > 0.5:
@@ -659,11 +683,10 @@ def advance(x, mode, met, t, t_end, P, W, dt, sched, cache=None):
             fresh = True
         else:
             fresh = False
-            work = rk4_from_k1(x, t, th, P, W, mode, rigid, k1, xn)
-            x[:] = xn
+            x[:] = ycut  # the partial step to the cut, integrated where it was located
             if slip_sign(mode) != 0.0:
                 met[METRIC.SLIP_TIME] += th
-                met[METRIC.SLIP_ENERGY] += work
+                met[METRIC.SLIP_ENERGY] += wcut
             t = t + th
             _track_roll(x, mode, met)
             apply_event(first, x, t, P, W, mode, rigid, met, cache)
