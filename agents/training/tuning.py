@@ -87,7 +87,10 @@ def sample(algo: str, suggest) -> dict:
             "learning_rate": suggest("learning_rate", "log", (1e-4, 3e-3)),
             "batch_size": suggest("batch_size", "cat", [64, 128, 256]),
             "gamma": suggest("gamma", "cat", [0.98, 0.99, 0.995]),
-            "train_freq": suggest("train_freq", "cat", [1, 4, 8]),
+            # with dqn.yml's 4 gradient steps per update (8 envs): 1/8 or 1/16 of a gradient
+            # step per transition, never costlier than dqn.yml; train_freq 1 (1/2) made a trial
+            # and a run about 10x dearer (35 min for 300k steps of one 2026-12-23 trial)
+            "train_freq": suggest("train_freq", "cat", [4, 8]),
             "target_update_interval": suggest("target_update_interval", "cat", [500, 1000, 5000]),
             "exploration_fraction": suggest("exploration_fraction", "cat", [0.05, 0.1, 0.2]),
             "exploration_final_eps": suggest("exploration_final_eps", "cat", [0.0, 0.01, 0.02]),
