@@ -165,6 +165,32 @@ def _return(p: dict) -> str:
     return f"{p['metrics']['return']['mean']:.3f}"
 
 
+def _mean_return(p: dict) -> float:
+    seeds = _seeds(p)
+    return seeds["return_mean"]["value"] if seeds else p["metrics"]["return"]["mean"]
+
+
+def readme_rows(policies: list[dict]) -> list[dict]:
+    """The rows of the README's headline: every non-learned row and the student, and of the
+    sweep's algorithms only PPO's best checkpoints and the best other algorithm's (the highest
+    mean return of the others' best-checkpoint rows); the results page has them all."""
+
+    def algo(p):
+        kind, _, path = p["label"].partition(":")
+        return kind if "runs/sweep/" in path else None
+
+    others = [
+        p for p in policies if algo(p) not in (None, "ppo") and not is_final_models(p["label"])
+    ]
+    best_other = max(others, key=_mean_return)["label"] if others else None
+    return [
+        p
+        for p in policies
+        if not is_final_models(p["label"])
+        and (algo(p) in (None, "ppo") or p["label"] == best_other)
+    ]
+
+
 # ------------------------------------------------------------------------------ tables
 def union_success(res: dict) -> tuple[int, int]:
     """How many test scenarios at least one run of some policy completes, of how many."""
@@ -194,8 +220,8 @@ def ceiling(variant: str) -> float | None:
 
 def headline(variant: str, compact: bool = False) -> list[str]:
     """The headline table of one variant: every policy of its benchmark, the planner's row
-    from its headroom, the ceiling's lower bound (``compact``, the README's: without the final
-    models' rows and the ceiling's, which its caption gives)."""
+    from its headroom, the ceiling's lower bound (``compact``, the README's: the rows of
+    :func:`readme_rows`, without the ceiling's, which its caption gives)."""
     doc = benchmark(TEST_SETS[variant])
     if doc is None:
         return []
@@ -206,9 +232,7 @@ def headline(variant: str, compact: bool = False) -> list[str]:
         "|---|---:|---|---|---|---|---|" + ("" if compact else "---:|"),
     ]
     blank = "" if compact else " - |"
-    for p in res["policies"]:
-        if compact and is_final_models(p["label"]):
-            continue
+    for p in readme_rows(res["policies"]) if compact else res["policies"]:
         name = describe(p["label"])
         if p["kind"] == "best-constant":
             name += f" ({p['gamma_deg']:g} deg, chosen on {res['reference']['chosen_on']['count']} validation scenarios)"

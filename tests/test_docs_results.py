@@ -83,3 +83,33 @@ def test_a_studys_row_counts_its_trials_and_takes_the_best_completed_one(tmp_pat
     )
     (tmp_path / "rescore.txt").unlink()
     assert doc.study_row("a2c", tmp_path).endswith("| +0.500 | - | - | - |")
+
+
+def test_the_readme_keeps_ppo_and_the_best_other_algorithm():
+    doc = _results_doc()
+
+    def row(label, ret):
+        return {"label": label, "metrics": {"return": {"mean": ret}}}
+
+    policies = [
+        row("best-constant", 4.0),
+        row("ppo:runs/sweep/random/ppo/seed*/best", 4.5),
+        row("ppo:runs/sweep/random/ppo/seed*", 4.4),
+        row("a2c:runs/sweep/random/a2c/seed*/best", 4.2),
+        row("a2c:runs/sweep/random/a2c/seed*", 4.9),  # a final model's row never counts
+        row("dqn:runs/sweep/random/dqn/seed*/best", 4.3),
+        row("ppo:runs/distill/random/seed0", 4.6),
+        row("oracle", 4.1),
+    ]
+    kept = [p["label"] for p in doc.readme_rows(policies)]
+    assert kept == [
+        "best-constant",
+        "ppo:runs/sweep/random/ppo/seed*/best",
+        "dqn:runs/sweep/random/dqn/seed*/best",
+        "ppo:runs/distill/random/seed0",
+        "oracle",
+    ]
+    assert [p["label"] for p in doc.readme_rows(policies[:3])] == [
+        policies[0]["label"],
+        policies[1]["label"],
+    ]
