@@ -271,14 +271,14 @@ def headline(variant: str, compact: bool = False) -> list[str]:
 
 
 def paired_lines(variant: str) -> list[str]:
-    """The paired verdicts a reader asks next: the learned rows against the oracle, the
-    student against the PPO seeds."""
+    """The paired verdicts a reader asks next: the learned rows against the oracle, the best
+    other algorithm's best checkpoints and the student against PPO's best checkpoints."""
     doc = benchmark(TEST_SETS[variant])
     if doc is None:
         return []
     eps = doc["results"]["episodes"]
     labels = [p["label"] for p in doc["results"]["policies"]]
-    learned = [x for x in labels if x.startswith("ppo:")]
+    learned = [x for x in labels if x.split(":", 1)[0] in ALGO_NAMES]
     out = []
 
     def line(first, second):
@@ -292,10 +292,14 @@ def paired_lines(variant: str) -> list[str]:
     if "oracle" in labels:
         for x in learned:
             line(x, "oracle")
-    best = [x for x in learned if x.endswith("/best") and f"/{variant}/" in x]
-    for x in learned:
-        if "distill" in x and best:
-            line(x, best[0])
+    ppo_best = [x for x in learned if x.startswith("ppo:") and x.endswith("/best")]
+    ppo_best = [x for x in ppo_best if f"/{variant}/" in x and "runs/sweep/" in x]
+    if ppo_best:
+        kept = {p["label"] for p in readme_rows(doc["results"]["policies"])}
+        for x in learned:
+            other = x in kept and not x.startswith("ppo:") and "runs/sweep/" in x
+            if other or "distill" in x:
+                line(x, ppo_best[0])
     return out
 
 
