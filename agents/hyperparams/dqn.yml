@@ -23,7 +23,7 @@ deploy_env/WingDeploy-v2:
   n_timesteps: !!float 5e5
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False}"
-  learning_rate: lin_9.24e-4
+  learning_rate: lin_0.000924
   batch_size: 256
   buffer_size: 100000
   learning_starts: 5000
