@@ -120,8 +120,7 @@ def describe(label: str) -> str:
         return "open-loop oracle (1-deg grid, knows the scenario)"
     kind, path = label.split(":", 1)
     algo = ALGO_NAMES.get(kind, kind)
-    trained = next((v for v in ENV_IDS if f"/{v}/" in path), "random")
-    where = f" (trained on `{ENV_IDS[trained]}`)"
+    where = f" (trained on `{ENV_IDS[_trained_on(path)]}`)"
     if "distill" in path:
         return "distilled student of the ten seeds" + where
     if path.endswith("/best"):
@@ -129,15 +128,26 @@ def describe(label: str) -> str:
     return f"{algo}, final models" + where
 
 
+def _trained_on(path: str) -> str:
+    """The variant a learned policy's path was trained on (its directory names it)."""
+    return next((v for v in ENV_IDS if f"/{v}/" in path), "random")
+
+
+def sweep_run(label: str) -> tuple[str, str] | None:
+    """(algorithm, variant) of a benchmark row of the sweep's runs; None for any other row
+    (the constant, the oracle, the student)."""
+    kind, _, path = label.partition(":")
+    return (kind, _trained_on(path)) if "runs/sweep/" in path else None
+
+
 def training_cpu_hours(label: str) -> float | None:
     """The training CPU-hours of a benchmark row's runs (a sweep's seeds: all of train.py's
     CPU, its validations and final comparison included); None for a row that was not trained
     by the sweep (the constant, the oracle, the student)."""
-    kind, _, path = label.partition(":")
-    if "runs/sweep/" not in path:
+    run = sweep_run(label)
+    if run is None:
         return None
-    trained = next((v for v in ENV_IDS if f"/{v}/" in path), "random")
-    rr = runs(trained, kind)
+    rr = runs(run[1], run[0])
     return sum(r["results"]["total_cpu_seconds"] for r in rr) / 3600 if rr else None
 
 
@@ -176,8 +186,8 @@ def readme_rows(policies: list[dict]) -> list[dict]:
     mean return of the others' best-checkpoint rows); the results page has them all."""
 
     def algo(p):
-        kind, _, path = p["label"].partition(":")
-        return kind if "runs/sweep/" in path else None
+        run = sweep_run(p["label"])
+        return run[0] if run else None
 
     others = [
         p for p in policies if algo(p) not in (None, "ppo") and not is_final_models(p["label"])
@@ -292,12 +302,11 @@ def paired_lines(variant: str) -> list[str]:
     if "oracle" in labels:
         for x in learned:
             line(x, "oracle")
-    ppo_best = [x for x in learned if x.startswith("ppo:") and x.endswith("/best")]
-    ppo_best = [x for x in ppo_best if f"/{variant}/" in x and "runs/sweep/" in x]
+    ppo_best = [x for x in learned if sweep_run(x) == ("ppo", variant) and x.endswith("/best")]
     if ppo_best:
         kept = {p["label"] for p in readme_rows(doc["results"]["policies"])}
         for x in learned:
-            other = x in kept and not x.startswith("ppo:") and "runs/sweep/" in x
+            other = x in kept and sweep_run(x) is not None and sweep_run(x)[0] != "ppo"
             if other or "distill" in x:
                 line(x, ppo_best[0])
     return out
