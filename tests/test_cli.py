@@ -202,9 +202,18 @@ def test_help_writes_nothing(argv, tmp_path):
 
 
 def _children(pid: int) -> set[int]:
+    """The child processes of every thread of `pid`; a thread (or the process) that exits
+    while it is read counts as having none."""
     out = set()
-    for task in Path(f"/proc/{pid}/task").iterdir():
-        text = (task / "children").read_text().split()
+    try:
+        tasks = list(Path(f"/proc/{pid}/task").iterdir())
+    except FileNotFoundError:
+        return out
+    for task in tasks:
+        try:
+            text = (task / "children").read_text().split()
+        except (FileNotFoundError, ProcessLookupError):
+            continue
         out |= {int(c) for c in text}
     return out
 
