@@ -33,7 +33,7 @@ from deploy_env.physics.validity import (
 from deploy_env.wind.field import wind_vector
 
 ENV_ID = "deploy_env/WingDeploy-v2"
-REFERENCE = Path(__file__).parent / "data" / "default_model_b9a2c07.npz"
+REFERENCE = Path(__file__).parent / "data" / "default_model.npz"
 
 
 def _unvalidated(**fields) -> AircraftParams:
@@ -128,9 +128,9 @@ def test_success_with_an_out_of_box_observation_is_a_failure():
 
 # ------------------------------------------------------------------------- the default model
 def default_runs() -> dict:
-    """The runs recorded in tests/data/default_model_b9a2c07.npz (on main at b9a2c07, before
-    the validity check): simulate (rigid, elastic k = 500, clutch 0.5 N m), a 400-step env
-    rollout and a 200-step vector-env rollout, random actions."""
+    """The runs recorded in tests/data/default_model.npz: simulate (rigid, elastic k = 500,
+    clutch 0.5 N m), a 400-step env rollout and a 200-step vector-env rollout, random
+    actions."""
     out = {}
     r = simulate(AircraftParams(), Schedule.fixed_gamma(70), wind=(0, 13, 0))
     out["sim_states"], out["sim_time"], out["sim_met"] = r.states, r.time, r.metrics
@@ -166,9 +166,10 @@ def default_runs() -> dict:
 
 def test_default_model_unchanged_bit_for_bit():
     """The check never fires on the default model and changes none of its numbers: the same
-    arrays, bit for bit, as main at b9a2c07 (recorded on the development machine; the physics is
-    LAPACK-free, so other x86-64 machines give the same bits; regenerate with default_runs()
-    if the physics changes on purpose)."""
+    arrays, bit for bit, as recorded (on the development machine; the physics is LAPACK-free,
+    so other x86-64 machines give the same bits).  A deliberate change of the physics
+    regenerates them with default_runs() and states the change's size where it is described
+    (docs/speed.md for the changes of the event location)."""
     assert default_substep(AircraftParams()) == 5e-3
     ref = np.load(REFERENCE)
     now = default_runs()

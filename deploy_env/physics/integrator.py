@@ -2,9 +2,10 @@
 
 Within a mode the motion is smooth, and classical RK4 is used with a sub-step ``dt`` tied to
 the stiffest mode present (``default_substep``).  At the end of each sub-step the event
-functions are evaluated; a sign change is located inside the step by the Illinois variant of
-regula falsi on the *integrator's own* partial step (so the located state is the one RK4
-produces, to 1e-12 s), the step is cut there (on the partial step the location ended with,
+functions are evaluated; a sign change is located inside the step on the *integrator's own*
+partial step (so the located state is the one RK4 produces, to 1e-12 s; each trial point the
+root of a cubic Hermite or parabolic model where the function's slopes are known in closed
+form, Illinois regula falsi where they are not), the step is cut there (on the partial step the location ended with,
 kept rather than integrated again), the event applied (constraints.py) and the integration
 continues.  A crossing that turns back inside the step shows no sign change at its
 ends: a hinge angle's turning point (the sign change of u_i) is located too, and the earliest
@@ -276,11 +277,70 @@ def angle_event_rate(k, x):
     return 0.0
 
 
+@njit(cache=True, inline="always")
+def _event_slope(k, y, turn, acc, with_acc, mode):
+    """d/dt of event function k (``turn``: of minus its rate) along the motion at state y, in
+    closed form: the hinge-angle events' and the mean angle's from the rates in y, the clutch's
+    relative rate's (EV_STICK) and a turning point's from the accelerations ``acc`` (when
+    ``with_acc``); NaN where it is not known without another assembly."""
+    if turn:
+        if not with_acc:
+            return math.nan
+        if k < EV_STOP:
+            return -acc[STATE.U + SPEED.U9 + k - EV_LOCK]
+        return acc[STATE.U + SPEED.U9 + k - EV_STOP]
+    if k < EV_LEAVE_STOP:
+        return angle_event_rate(k, y)
+    if k == EV_RELEASE or k == EV_ENGAGE:
+        return 0.5 * (y[STATE.U + SPEED.U9] + y[STATE.U + SPEED.U9 + 1])
+    if k == EV_STICK and with_acc:
+        return -slip_sign(mode) * (acc[STATE.U + SPEED.U9] - acc[STATE.U + SPEED.U9 + 1])
+    return math.nan
+
+
+@njit(cache=True, inline="always")
+def _model_root(fa, fb, da, db):
+    """The root in (0, 1) of the polynomial model of an event function on its bracket, in the
+    bracket's unit s: the values fa < 0 <= fb at s = 0, 1 and the slopes da, db (d/ds, NaN
+    where unknown): the cubic Hermite interpolant with both, a parabola with one, the secant
+    with none.  Safeguarded Newton on the model (no physics is evaluated)."""
+    s = fa / (fa - fb)
+    if math.isnan(da) and math.isnan(db):
+        return s
+    if math.isnan(db):  # p(0) = fa, p'(0) = da, p(1) = fb
+        c0, c1, c2, c3 = fa, da, fb - fa - da, 0.0
+    elif math.isnan(da):  # p(0) = fa, p(1) = fb, p'(1) = db
+        c0, c1, c2, c3 = fa, 2.0 * (fb - fa) - db, db - (fb - fa), 0.0
+    else:  # cubic Hermite
+        c0, c1 = fa, da
+        c2 = 3.0 * (fb - fa) - 2.0 * da - db
+        c3 = 2.0 * (fa - fb) + da + db
+    lo = 0.0
+    hi = 1.0
+    for _ in range(40):
+        ps = c0 + s * (c1 + s * (c2 + s * c3))
+        if ps < 0.0:
+            lo = s
+        else:
+            hi = s
+        dps = c1 + s * (2.0 * c2 + 3.0 * s * c3)
+        sn = s - ps / dps if dps != 0.0 else -1.0
+        if not (sn > lo and sn < hi):
+            sn = 0.5 * (lo + hi)
+        if abs(sn - s) <= 1e-16:
+            return sn
+        s = sn
+    return s
+
+
 @njit(cache=True)
 def _locate(k, x, t, h, ga, gb, P, W, mode, rigid, sched, turn, k1, yh, wh, yb):
-    """Illinois regula falsi for the crossing of event k in (0, h]; returns the right end b
-    and the clutch's work over (0, b], with the state at b in ``yb``.
+    """The crossing of event k in (0, h]: returns the right end b of a bracket of width at
+    most TIME_TOL and the clutch's work over (0, b], with the state at b in ``yb``.
 
+    Each trial point is the root of a polynomial model of the event function on the bracket
+    (``_model_root``: its values at the ends and its slopes where they are known in closed form,
+    ``_event_slope``), and regula falsi with the Illinois rule where no slope is known.
     ``turn``: the function is minus the rate of hinge-angle event k (``angle_event_rate``),
     whose crossing is the turning point (maximum) of that event function.  ``k1``: x'(x, t),
     the first stage of every partial step.  ``yh``, ``wh``: the state at h and the work over
@@ -291,6 +351,10 @@ def _locate(k, x, t, h, ga, gb, P, W, mode, rigid, sched, turn, k1, yh, wh, yb):
     b = h
     fa = ga
     fb = gb
+    sa = _event_slope(k, x, turn, k1, True, mode)
+    sb = _event_slope(k, yh, turn, k1, False, mode)
+    ia = fa  # the Illinois-scaled end values of regula falsi
+    ib = fb
     side = 0
     y = np.empty(NX)
     at_y = new_cache()
@@ -299,30 +363,38 @@ def _locate(k, x, t, h, ga, gb, P, W, mode, rigid, sched, turn, k1, yh, wh, yb):
     for _ in range(100):
         if b - a <= TIME_TOL:
             break
-        c = (a * fb - b * fa) / (fb - fa)
-        if not (c > a and c < b):
+        if math.isnan(sa) and math.isnan(sb):
+            c = (a * ib - b * ia) / (ib - ia)
+        else:
+            c = a + (b - a) * _model_root(fa, fb, (b - a) * sa, (b - a) * sb)
+        if not math.isfinite(c):
             c = 0.5 * (a + b)
-        # at least TIME_TOL / 2 inside the bracket: a root next to one end is closed in by a
-        # point on its far side, not crept up on from one side (regula falsi's slow end game)
+        # at least TIME_TOL / 2 inside the bracket: a root next to one end (or at it, to
+        # rounding) is closed in by a point on its far side, not crept up on from one side
         c = min(max(c, a + 0.5 * TIME_TOL), b - 0.5 * TIME_TOL)
         wc = rk4_from_k1(x, t, c, P, W, mode, rigid, k1, y)
         if turn:
             fc = -angle_event_rate(k, y)
         else:
             fc = event_function(k, y, t + c, P, W, mode, rigid, sched, at_y)
+        sc = _event_slope(k, y, turn, k1, False, mode)
         if fc >= 0.0:
             b = c
             fb = fc
+            ib = fc
+            sb = sc
             yb[:] = y
             wb = wc
             if side == 1:
-                fa *= 0.5
+                ia *= 0.5
             side = 1
         else:
             a = c
             fa = fc
+            ia = fc
+            sa = sc
             if side == -1:
-                fb *= 0.5
+                ib *= 0.5
             side = -1
     return b, wb
 
@@ -347,7 +419,7 @@ def _hidden_angle_crossing(k, x, xn, wn, t, h, g0k, P, W, mode, rigid, sched, k1
     # far from the crossing, the turn cannot reach it: over the step the function rises above
     # its larger end value by less than h (|r0| + |r1|) + h^2 |g''(0)| (a Taylor bound with a
     # factor of two on each term) plus TURN_MARGIN for the higher terms; then there is no
-    # crossing, and the located maximum (9-17 partial steps) would show the same
+    # crossing, and the located maximum (3-4 partial steps) would show the same
     g1k = _angle_event(k, xn, P, mode)
     accel = k1[STATE.U + SPEED.U9 + wing]
     reach = h * (r0 - r1) + h * h * abs(accel) + TURN_MARGIN
@@ -527,6 +599,18 @@ def set_transmission(x, t, P, W, mode, met, engaged, cache=None):
     resolve_contacts(x, t, P, W, mode, rigid, met, cache)
 
 
+@njit(cache=True, inline="always")
+def _seat_hinge(x, mode, i, angle):
+    """Hinge angle i onto its lock or stop ``angle``: the located event lies within TIME_TOL
+    past the crossing, and seating removes that overshoot (at most the hinge rate times
+    TIME_TOL).  A sticking transmission moves the other free wing by the same amount, so that
+    the seating keeps the transmission's constraint (q10 - q9 constant while it sticks)."""
+    shift = angle - x[STATE.Q9 + i]
+    x[STATE.Q9 + i] = angle
+    if mode[MODE_ENGAGED] == TRANS_STICK and mode[1 - i] == FREE:
+        x[STATE.Q9 + 1 - i] += shift
+
+
 @njit(cache=True)
 def _stop_wing(x, t, P, W, mode, rigid, met, i, cache):
     """Plastic impact of wing i on its fold-back stop at q = 0; with the transmission engaged
@@ -534,7 +618,7 @@ def _stop_wing(x, t, P, W, mode, rigid, met, i, cache):
     clutch of finite capacity lets it go on and slips."""
     J = np.empty(NU)
     mode[i] = STOP
-    x[STATE.Q9 + i] = 0.0
+    _seat_hinge(x, mode, i, 0.0)
     clamps = mode[MODE_ENGAGED] != TRANS_OFF and not _finite_clutch(P)
     _impact(x, t, P, W, mode, rigid, met, J, _seated(P, 1 << i), cache)
     met[METRIC.STOP_IMPULSE] += abs(J[SPEED.U9 + i])
@@ -588,7 +672,7 @@ def apply_event(k, x, t, P, W, mode, rigid, met, cache=None):
         for i in range(2):
             if locking[i]:
                 mode[i] = LOCK
-                x[STATE.Q9 + i] = gamma0
+                _seat_hinge(x, mode, i, gamma0)
                 seated |= 1 << i
         _impact(x, t, P, W, mode, rigid, met, J, _seated(P, seated), cache)
         for i in range(2):
