@@ -31,7 +31,8 @@ ENV_CASES = (
 
 REFS = {  # the versions compared with, as the tables name them
     "b0f80f7": "before the full model",
-    "bb31196": "the previous version",
+    "bb31196": "the full model before the speed work",
+    "459c813": "the event location before the slopes",
 }
 TARGETS_AGAINST = (
     "b0f80f7"  # the speed targets are stated against the version before the full model
@@ -78,6 +79,8 @@ def env_section(ref: str) -> list[str]:
         f"Single env over CartPole-v1: {c['now']:.3f} (this version), {c['ref']:.3f} ({ref}).",
         "",
     ]
+    if ref != TARGETS_AGAINST:  # the targets are stated against one version
+        return lines
     lines += ["| target | reached | |", "|---|---:|---|"]
     for name, t in doc["targets"].items():
         lines.append(

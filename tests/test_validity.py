@@ -22,9 +22,10 @@ from deploy_env.envs.vector import WingDeployVectorEnv
 from deploy_env.envs.wing_deploy import WingDeployEnv
 from deploy_env.physics.integrator import METRIC, default_substep
 from deploy_env.physics.params import AircraftParams, wing_apparent_mass
-from deploy_env.physics.simulate import Schedule, simulate
+from deploy_env.physics.simulate import Schedule, initial_state, simulate
 from deploy_env.physics.validity import (
     REASONS,
+    VB,
     impulse_bound,
     state_is_physical,
     validity_bounds,
@@ -176,6 +177,25 @@ def test_default_model_unchanged_bit_for_bit():
     assert sorted(now) == sorted(ref.files)
     for name in ref.files:
         assert np.array_equal(now[name], ref[name]), name
+
+
+def test_packed_parameters_and_bounds_are_computed_once_and_never_shared():
+    """pack() is computed once per (frozen) instance but hands out copies: writing into one
+    changes neither the next nor the instance; replace() packs its own values; the cached
+    inertia part of the validity bounds is the one of the parameters asked for."""
+    p = AircraftParams()
+    a = p.pack()
+    a[:] = np.nan
+    b = p.pack()
+    assert np.isfinite(b).all() and b is not p.pack()
+    assert np.array_equal(b, AircraftParams().pack())
+    q = p.replace(wing_mass=2.0 * p.wing_mass, configuration="UD")
+    fresh = AircraftParams(wing_mass=2.0 * p.wing_mass, configuration="UD")
+    assert np.array_equal(q.pack(), fresh.pack()) and not np.array_equal(q.pack(), b)
+    x0 = initial_state(p, 30.0)
+    bp, bq = validity_bounds(p, x0, 10.0), validity_bounds(q, x0, 10.0)
+    assert np.array_equal(bq, validity_bounds(fresh, x0, 10.0))
+    assert bq[VB.I_HINGE] != bp[VB.I_HINGE]
 
 
 # ------------------------------------------------------------------------- property test

@@ -354,7 +354,16 @@ class AircraftParams:
         return dataclasses.replace(self, **changes)
 
     def pack(self) -> np.ndarray:
-        """The flat float64 vector read by the compiled dynamics (layout: ``PARAM_ROWS``)."""
+        """The flat float64 vector read by the compiled dynamics (layout: ``PARAM_ROWS``): a new
+        copy of the vector, which is computed once per instance (the instance is frozen, and
+        ``replace`` makes a new one)."""
+        packed = self.__dict__.get("_packed")
+        if packed is None:
+            packed = self._pack()
+            object.__setattr__(self, "_packed", packed)
+        return packed.copy()
+
+    def _pack(self) -> np.ndarray:
         values = {
             "M_A": self.fuselage_mass,
             "IA": self.fuselage_inertia,

@@ -39,6 +39,7 @@ integrator from the air's work; the energy bounds above cap the growth instead.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -116,9 +117,11 @@ def _spring_work(t0: float, kt: float, gamma0: float) -> float:
     return t0 * q_end - 0.5 * kt * q_end * q_end
 
 
-def validity_bounds(params, x0: np.ndarray, wind_speed: float) -> np.ndarray:
-    """The bounds vector (``VB_ROWS``) of a deployment of ``params`` (AircraftParams) from the
-    launch state ``x0`` in winds no faster than ``wind_speed`` m/s."""
+@functools.lru_cache(maxsize=64)
+def _inertia_bounds(params) -> tuple[float, float, float, float, float]:
+    """(I about the hinge axis through the wing's cg, I about the hinge, the plate's reach from
+    the hinge axis, the fuselage's smallest inertia, the elastic root inertia) of ``params``:
+    they depend on the parameters only, so a batch's resets compute them once."""
     P = params.pack()
     lam_a = P[PARAM.LAM : PARAM.LAM + 3]
     stowed = P[PARAM.STOWED : PARAM.STOWED + 9].reshape(3, 3)  # columns b1 b2 b3 in A
@@ -136,6 +139,13 @@ def validity_bounds(params, x0: np.ndarray, wind_speed: float) -> np.ndarray:
             reach = max(reach, math.sqrt(max(0.0, float(r @ r - (r @ lam_b) ** 2))))
     i_body = float(min(params.fuselage_inertia))
     i_root = 0.0 if params.rigid else params.wing_root_inertia
+    return i_lambda, i_hinge, reach, i_body, i_root
+
+
+def validity_bounds(params, x0: np.ndarray, wind_speed: float) -> np.ndarray:
+    """The bounds vector (``VB_ROWS``) of a deployment of ``params`` (AircraftParams) from the
+    launch state ``x0`` in winds no faster than ``wind_speed`` m/s."""
+    i_lambda, i_hinge, reach, i_body, i_root = _inertia_bounds(params)
     gamma0 = params.gamma0
     # the launch state's internal energy: elastic, hinge, elastic-rate and body-rate parts
     x0 = np.asarray(x0, dtype=float)
