@@ -4,8 +4,8 @@ Within a mode the motion is smooth, and classical RK4 is used with a sub-step ``
 the stiffest mode present (``default_substep``).  At the end of each sub-step the event
 functions are evaluated; a sign change is located inside the step on the *integrator's own*
 partial step (so the located state is the one RK4 produces, to 1e-12 s; each trial point the
-root of a cubic Hermite or parabolic model where the function's slopes are known in closed
-form, Illinois regula falsi where they are not), the step is cut there (on the partial step the location ended with,
+root of a cubic or parabolic model where the function's slopes are known in closed form,
+Illinois regula falsi where they are not), the step is cut there (on the partial step the location ended with,
 kept rather than integrated again), the event applied (constraints.py) and the integration
 continues.  A crossing that turns back inside the step shows no sign change at its
 ends: a hinge angle's turning point (the sign change of u_i) is located too, and the earliest
@@ -333,6 +333,35 @@ def _model_root(fa, fb, da, db):
     return s
 
 
+@njit(cache=True, inline="always")
+def _anchored_root(g0, s0, a, fa, b, fb):
+    """The root in (a, b) of the cubic through (0, g0) with slope s0 and through (a, fa),
+    (b, fb), 0 < a < b, fa < 0 <= fb: the model of an event function whose slope is known at
+    the step's start only, once the bracket has left it.  Safeguarded Newton on the cubic."""
+    ra = fa - g0 - s0 * a
+    rb = fb - g0 - s0 * b
+    det = a * a * b * b * (b - a)
+    c2 = (ra * b * b * b - rb * a * a * a) / det
+    c3 = (rb * a * a - ra * b * b) / det
+    t = (a * fb - b * fa) / (fb - fa)
+    lo = a
+    hi = b
+    for _ in range(40):
+        pt = g0 + t * (s0 + t * (c2 + t * c3))
+        if pt < 0.0:
+            lo = t
+        else:
+            hi = t
+        dpt = s0 + t * (2.0 * c2 + 3.0 * t * c3)
+        tn = t - pt / dpt if dpt != 0.0 else -1.0
+        if not (tn > lo and tn < hi):
+            tn = 0.5 * (lo + hi)
+        if abs(tn - t) <= 1e-16 * b:
+            return tn
+        t = tn
+    return t
+
+
 @njit(cache=True)
 def _locate(k, x, t, h, ga, gb, P, W, mode, rigid, sched, turn, k1, yh, wh, yb):
     """The crossing of event k in (0, h]: returns the right end b of a bracket of width at
@@ -340,7 +369,9 @@ def _locate(k, x, t, h, ga, gb, P, W, mode, rigid, sched, turn, k1, yh, wh, yb):
 
     Each trial point is the root of a polynomial model of the event function on the bracket
     (``_model_root``: its values at the ends and its slopes where they are known in closed form,
-    ``_event_slope``), and regula falsi with the Illinois rule where no slope is known.
+    ``_event_slope``; ``_anchored_root``: the step start's value and slope with the ends' values,
+    once the bracket has left the start), and regula falsi with the Illinois rule where no
+    slope is known.
     ``turn``: the function is minus the rate of hinge-angle event k (``angle_event_rate``),
     whose crossing is the turning point (maximum) of that event function.  ``k1``: x'(x, t),
     the first stage of every partial step.  ``yh``, ``wh``: the state at h and the work over
@@ -353,6 +384,7 @@ def _locate(k, x, t, h, ga, gb, P, W, mode, rigid, sched, turn, k1, yh, wh, yb):
     fb = gb
     sa = _event_slope(k, x, turn, k1, True, mode)
     sb = _event_slope(k, yh, turn, k1, False, mode)
+    s0 = sa  # the slope at the step's start, kept as the model's anchor
     ia = fa  # the Illinois-scaled end values of regula falsi
     ib = fb
     side = 0
@@ -364,7 +396,10 @@ def _locate(k, x, t, h, ga, gb, P, W, mode, rigid, sched, turn, k1, yh, wh, yb):
         if b - a <= TIME_TOL:
             break
         if math.isnan(sa) and math.isnan(sb):
-            c = (a * ib - b * ia) / (ib - ia)
+            if a > 0.0 and not math.isnan(s0):
+                c = _anchored_root(ga, s0, a, fa, b, fb)
+            else:
+                c = (a * ib - b * ia) / (ib - ia)
         else:
             c = a + (b - a) * _model_root(fa, fb, (b - a) * sa, (b - a) * sb)
         if not math.isfinite(c):
