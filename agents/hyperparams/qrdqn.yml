@@ -13,7 +13,10 @@
 #   after 38 min and was dropped), renumbered.  Best: trial 1, 4.4003; the previous values
 #   (enqueued as trial 0: dqn.yml's earlier values with 25 quantiles) 4.0205; best - previous
 #   = +0.3798.
-#   (re-scored on validation scenarios 200..1199: results/tune_qrdqn_v2/rescore.txt)
+#   `python scripts/tune_rescore.py --out runs/tune_qrdqn_v2` re-scores the trials' best/
+#   models on validation scenarios 200..1199 (results/tune_qrdqn_v2/rescore.txt): trial 1
+#   4.2080, the previous values 3.9555, paired +0.2526 [+0.0752, +0.4520] (95 %); best
+#   constant 112 deg 3.8000 (trial 6 re-scores 4.2196: 1000 scenarios do not separate them).
 # * n_timesteps 5e5 (less than PPO's 1.2e6): about a PPO run's training CPU already; a replay
 #   buffer of ~1,800 episodes.
 deploy_env/WingDeploy-v2:
