@@ -2,7 +2,7 @@
 
 Measures, after a warm-up that triggers (or loads) the numba compilation:
 
-* one right-hand side ``integrator.derivative`` (mass matrix and forces, constrained solve,
+* one right-hand side ``rk4.derivative`` (mass matrix and forces, constrained solve,
   kinematics) for one state, called in a compiled loop (no Python overhead) and from Python;
   its parts alone (``mass_matrix_and_forces_into``, ``constrained_solve``), one RK4 step and one
   evaluation of the eight event functions; and ``derivative_batch`` at N = 1, 16, 256, 1024
@@ -114,9 +114,9 @@ def count_assemblies(policy: str, steps: int) -> dict:
     counts = collections.Counter()
     assemble = cache_module.mass_matrix_and_forces_into
     kinds = (  # the innermost named caller wins
-        ("_locate", "event location (partial steps)"),
-        ("_earliest_crossing", "earlier crossings before a cut"),
-        ("_hidden_angle_crossing", "turning points of hinge angles"),
+        ("locate_crossing", "event location (partial steps)"),
+        ("earliest_crossing", "earlier crossings before a cut"),
+        ("hidden_angle_crossing", "turning points of hinge angles"),
         ("apply_event", "event application, contacts, clutch"),
         ("set_transmission", "engage / release (the action)"),
         ("reset_one", "reset"),
@@ -216,17 +216,10 @@ from deploy_env.physics.constraints import (  # noqa: E402
     hinge_columns,
 )
 from deploy_env.physics.dynamics import energy, mass_matrix_and_forces, mass_matrix_and_forces_into  # noqa: E402
-from deploy_env.physics.integrator import (  # noqa: E402
-    NE,
-    advance,
-    all_events,
-    default_substep,
-    derivative,
-    derivative_batch,
-    new_metrics,
-    rk4_step,
-)
+from deploy_env.physics.events import NE, all_events  # noqa: E402
+from deploy_env.physics.integrator import advance, default_substep, derivative_batch, new_metrics  # noqa: E402
 from deploy_env.physics.params import AircraftParams  # noqa: E402
+from deploy_env.physics.rk4 import derivative, rk4_step  # noqa: E402
 from deploy_env.physics.simulate import Schedule, initial_state, simulate  # noqa: E402
 from deploy_env.physics.state import NU, NX, SPEED, STATE  # noqa: E402
 from deploy_env.wind.field import wind_vector  # noqa: E402

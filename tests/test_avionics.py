@@ -33,9 +33,9 @@ from deploy_env.physics.constraints import (
     transmission_torque,
 )
 from deploy_env.physics.dynamics import mass_matrix_and_forces
-from deploy_env.physics.integrator import rk4_step
 from deploy_env.physics.kinematics import dcm_from_quaternion
 from deploy_env.physics.params import PARAM, AircraftParams
+from deploy_env.physics.rk4 import rk4_step
 from deploy_env.physics.state import NU, NX, SPEED, STATE
 from deploy_env.wind.field import wind_at
 

@@ -33,14 +33,8 @@ from deploy_env.physics.constraints import (
     transmission_torque,
 )
 from deploy_env.physics.dynamics import energy, mass_matrix_and_forces, momentum
-from deploy_env.physics.integrator import (
-    EV_LOCK,
-    EV_STOP,
-    METRIC,
-    apply_event,
-    new_metrics,
-    set_transmission,
-)
+from deploy_env.physics.events import EV_LOCK, EV_STOP
+from deploy_env.physics.integrator import METRIC, apply_event, new_metrics, set_transmission
 from deploy_env.physics.params import AircraftParams
 from deploy_env.physics.simulate import Schedule, simulate
 from deploy_env.physics.state import NU, NX, SPEED, STATE

@@ -24,13 +24,8 @@ from deploy_env.physics.constraints import (
     stop_release_acceleration,
 )
 from deploy_env.physics.dynamics import mass_matrix_and_forces
-from deploy_env.physics.integrator import (
-    METRIC,
-    NO_ANGLE,
-    advance,
-    new_metrics,
-    set_transmission,
-)
+from deploy_env.physics.events import NO_ANGLE
+from deploy_env.physics.integrator import METRIC, advance, new_metrics, set_transmission
 from deploy_env.physics.params import AircraftParams
 from deploy_env.physics.simulate import Schedule, _reference_segment, initial_state, simulate
 from deploy_env.physics.state import NU, SPEED, STATE

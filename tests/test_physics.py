@@ -36,17 +36,16 @@ from deploy_env.physics.integrator import (
     advance,
     apply_event,
     default_substep,
-    derivative,
     derivative_batch,
     elastic_omega_max,
     new_metrics,
     resolve_contacts,
-    rk4_step,
     set_transmission,
     sweep_mass_matrices,
 )
 from deploy_env.physics.kinematics import dcm_from_quaternion, euler_321, wing_frames
 from deploy_env.physics.params import PARAM, AircraftParams
+from deploy_env.physics.rk4 import derivative, rk4_step
 from deploy_env.physics.simulate import Schedule, initial_state, simulate
 from deploy_env.physics.state import NU, NX, SPEED, STATE
 from deploy_env.wind.field import wind_vector

@@ -37,10 +37,10 @@ from deploy_env.envs.sources import check_source
 from deploy_env.envs.streams import STREAM_RANDOMIZE, STREAM_SENSOR_NOISE
 from deploy_env.physics.cache import NCACHE
 from deploy_env.physics.constraints import FREE, LOCK, MODE_ENGAGED
+from deploy_env.physics.events import NO_ANGLE
 from deploy_env.physics.integrator import (
     METRIC,
     NMET,
-    NO_ANGLE,
     advance,
     default_substep,
     new_metrics,

@@ -4,8 +4,9 @@ Modules, from the bottom up: ``geometry`` (hinge axes and stowed frames), ``para
 parameter object and its packed layout), ``state`` (the packed state layout), ``kinematics``
 (attitude algebra and the wings' frames), ``aero`` (strip-theory wings, fuselage and tail),
 ``dynamics`` (M u' = f, note Eq. 5), ``constraints`` (imposition and relaxation, note Eqs. 3-8,
-14-15), ``integrator`` (RK4 with located events), ``simulate`` (whole deployments, with a
-``solve_ivp`` reference path).  Nothing here imports gymnasium, torch or stable-baselines3
+14-15), ``rk4`` (the RK4 step), ``events`` (the event functions and their location inside a
+step), ``integrator`` (RK4 with located events: the sub-steps, cuts, impacts and clutch
+switches), ``simulate`` (whole deployments, with a ``solve_ivp`` reference path).  Nothing here imports gymnasium, torch or stable-baselines3
 (``tests/test_layout.py`` checks it).
 """
 

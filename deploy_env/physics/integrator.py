@@ -1,35 +1,11 @@
 """Fixed-step RK4 with located events: the runtime integrator of the deployment.
 
-Within a mode the motion is smooth, and classical RK4 is used with a sub-step ``dt`` tied to
-the stiffest mode present (``default_substep``).  At the end of each sub-step the event
-functions are evaluated; a sign change is located inside the step on the *integrator's own*
-partial step (so the located state is the one RK4 produces, to 1e-12 s; each trial point the
-root of a cubic or parabolic model where the function's slopes are known in closed form,
-Illinois regula falsi where they are not), the step is cut there (on the partial step the location ended with,
-kept rather than integrated again), the event applied (constraints.py) and the integration
-continues.  A crossing that turns back inside the step shows no sign change at its
-ends: a hinge angle's turning point (the sign change of u_i) is located too, and the earliest
-of the functions that are >= 0 at the cut is taken (``_hidden_angle_crossing``,
-``_earliest_crossing``; docs/MODEL.md, "Crossings that turn back inside a step").
-Events (docs/MODEL.md section 3):
-
-====  ===========================================  ==========================================
-code  event function (crossing from < 0 to >= 0)   effect
-====  ===========================================  ==========================================
-LOCK  q_i - gamma0, hinge FREE                     lock (plastic); both lock together when
-(+i)                                               both are at gamma0 (coupled wings)
-STOP  -q_i - 1e-14, hinge FREE                      fold-back stop (plastic) at q = 0
-(+i)
-LEAVE u_i' with the stop let go, hinge on STOP     leaves the stop (no jump)
-(+i)
-REL.  (q9 + q10)/2 - gamma_release, engaged        release of the transmission (Eq. 4, 8)
-ENG.  (q9 + q10)/2 - gamma_engage, released        engagement (impulsive, J9 = -J10; a clutch
-                                                   of finite capacity slips instead)
-SLIP  abs(T) - T_s, clutch sticking (T: the        the clutch slips (kinetic torque T_k
-      transmission's torque, its multiplier)       against the relative rate)
-STICK -s (u9 - u10), slipping with s = sgn         the rates have met: sticks if abs(T) < T_s,
-                                                   else slips the other way
-====  ===========================================  ==========================================
+Within a mode the motion is smooth, and classical RK4 (rk4.py) is used with a sub-step ``dt``
+tied to the stiffest mode present (``default_substep``).  At the end of each sub-step the event
+functions are evaluated (events.py, the codes ``EV_*``); a crossing is located inside the step
+on the integrator's own partial step, the step is cut there (on the partial step the location
+ended with, kept rather than integrated again), the event applied (the impacts, stops,
+engagements and clutch switches below; constraints.py) and the integration continues.
 
 A clutch of finite capacity (``transmission_torque_capacity``) passes no impulse: every impact
 (lock, fold-back stop) is projected with the transmission free, and the clutch then sticks
@@ -50,7 +26,7 @@ import numpy as np
 from numba import njit, prange
 
 from deploy_env.layout import packed_layout
-from deploy_env.physics.cache import CACHE, NCACHE, clear, new_cache
+from deploy_env.physics.cache import CACHE, clear, new_cache
 from deploy_env.physics.constraints import (
     FREE,
     LOCK,
@@ -68,20 +44,22 @@ from deploy_env.physics.constraints import (
     stop_release_acceleration,
     transmission_torque,
 )
+from deploy_env.physics.events import (
+    EV_ENGAGE,
+    EV_LEAVE_STOP,
+    EV_LOCK,
+    EV_RELEASE,
+    EV_STOP,
+    NE,
+    all_events,
+    earliest_crossing,
+    hidden_angle_crossing,
+    locate_crossing,
+)
 from deploy_env.physics.kinematics import euler_321
 from deploy_env.physics.params import PARAM
+from deploy_env.physics.rk4 import derivative, rk4_from_k1
 from deploy_env.physics.state import NU, NX, SPEED, STATE
-
-# event codes; the first three kinds have one code per wing (code + wing, wing 0 = B, 1 = C)
-EV_LOCK = 0  # q_i reaches gamma0 on a free hinge: plastic lock
-EV_STOP = 2  # q_i reaches the fold-back stop at q = 0 on a free hinge
-EV_LEAVE_STOP = 4  # a stopped wing is pulled outward: it leaves the stop
-EV_RELEASE = 6  # the mean hinge angle reaches the scheduled release angle (Eq. 4)
-EV_ENGAGE = 7  # the mean hinge angle reaches the scheduled engagement angle
-EV_SLIP = 8  # a sticking clutch's torque reaches its capacity: it slips
-EV_STICK = 9  # a slipping clutch's rates meet: it sticks (or slips the other way)
-NE = 10
-NO_ANGLE = 1e9  # "no angle-triggered engagement or release"
 
 # per-episode metrics, accumulated in one float64 vector
 METRIC_ROWS = (
@@ -104,9 +82,6 @@ METRIC_ROWS = (
 METRIC, NMET = packed_layout("METRIC", METRIC_ROWS)
 
 LOCK_TOL = 1e-9  # rad: a second wing this close to gamma0 locks in the same event
-TIME_TOL = 1e-12  # s: bracket width of the located event time
-STOP_TOL = 1e-14  # rad: a free wing starting on its stop is caught once q < -STOP_TOL
-TURN_MARGIN = 1e-2  # rad: slack of the bound on a hinge angle's turn inside one sub-step
 
 
 def new_metrics() -> np.ndarray:
@@ -118,383 +93,6 @@ def new_metrics() -> np.ndarray:
     met[METRIC.T_SLIP] = -1.0
     met[METRIC.T_STICK] = -1.0
     return met
-
-
-@njit(cache=True)
-def derivative(x, t, P, W, mode, rigid, xd, cache=None):
-    """x' in ``mode``: kinematics (position, quaternion, q7..q10) and u' from the constraints;
-    M and f from the assembly ``cache`` (cache.py: reused if it holds (x, t), else assembled
-    there)."""
-    if cache is None:
-        cache = new_cache()
-    qw, qx, qy, qz = x[3], x[4], x[5], x[6]
-    n2 = qw * qw + qx * qx + qy * qy + qz * qz
-    v0, v1, v2 = x[STATE.U], x[STATE.U + SPEED.V + 1], x[STATE.U + SPEED.V + 2]
-    # r_N' = C_NA v (C_NA of the normalised quaternion)
-    xd[0] = (
-        (qw * qw + qx * qx - qy * qy - qz * qz) * v0
-        + 2.0 * (qx * qy - qw * qz) * v1
-        + 2.0 * (qx * qz + qw * qy) * v2
-    ) / n2
-    xd[1] = (
-        2.0 * (qx * qy + qw * qz) * v0
-        + (qw * qw - qx * qx + qy * qy - qz * qz) * v1
-        + 2.0 * (qy * qz - qw * qx) * v2
-    ) / n2
-    xd[2] = (
-        2.0 * (qx * qz - qw * qy) * v0
-        + 2.0 * (qy * qz + qw * qx) * v1
-        + (qw * qw - qx * qx - qy * qy + qz * qz) * v2
-    ) / n2
-    wx, wy, wz = x[STATE.U + SPEED.W], x[STATE.U + SPEED.W + 1], x[STATE.U + SPEED.W + 2]
-    xd[3] = -0.5 * (qx * wx + qy * wy + qz * wz)
-    xd[4] = 0.5 * (qw * wx + qy * wz - qz * wy)
-    xd[5] = 0.5 * (qw * wy + qz * wx - qx * wz)
-    xd[6] = 0.5 * (qw * wz + qx * wy - qy * wx)
-    for i in range(4):
-        xd[7 + i] = x[STATE.U + SPEED.U7 + i]
-    accelerations(x, t, P, W, mode, rigid, xd[STATE.U :], cache)
-
-
-@njit(cache=True)
-def rk4_step(x, t, h, P, W, mode, rigid, out, cache=None):
-    """One classical RK4 step of length h from (x, t) into out; quaternion renormalised.
-
-    Returns the work the slipping clutch dissipates over the step, T_k s (u9 - u10) integrated
-    with the same RK4 weights (the quadrature of the augmented state W' = T_k abs(u9 - u10)),
-    0 when it does not slip.  ``cache``: the assembly cache of (x, t) (cache.py)."""
-    if cache is None:
-        cache = new_cache()
-    k1 = np.empty(NX)
-    derivative(x, t, P, W, mode, rigid, k1, cache)
-    return rk4_from_k1(x, t, h, P, W, mode, rigid, k1, out)
-
-
-@njit(cache=True)
-def rk4_from_k1(x, t, h, P, W, mode, rigid, k1, out):
-    """:func:`rk4_step` given its first stage k1 = x'(x, t): every step that starts at (x, t),
-    the full sub-step and each partial step of an event's location, shares it."""
-    buf = np.empty(4 * NX + NCACHE)
-    k2 = buf[0:NX]
-    k3 = buf[NX : 2 * NX]
-    k4 = buf[2 * NX : 3 * NX]
-    y = buf[3 * NX : 4 * NX]
-    stage = buf[4 * NX :]  # the stages' states are new each time: their own cache
-    clear(stage)
-    i9 = STATE.U + SPEED.U9
-    rel = x[i9] - x[i9 + 1]
-    for i in range(NX):
-        y[i] = x[i] + 0.5 * h * k1[i]
-    rel += 2.0 * (y[i9] - y[i9 + 1])
-    derivative(y, t + 0.5 * h, P, W, mode, rigid, k2, stage)
-    for i in range(NX):
-        y[i] = x[i] + 0.5 * h * k2[i]
-    rel += 2.0 * (y[i9] - y[i9 + 1])
-    derivative(y, t + 0.5 * h, P, W, mode, rigid, k3, stage)
-    for i in range(NX):
-        y[i] = x[i] + h * k3[i]
-    rel += y[i9] - y[i9 + 1]
-    derivative(y, t + h, P, W, mode, rigid, k4, stage)
-    h6 = h / 6.0
-    for i in range(NX):
-        out[i] = x[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-    n = math.sqrt(out[3] ** 2 + out[4] ** 2 + out[5] ** 2 + out[6] ** 2)
-    for i in range(3, 7):
-        out[i] /= n
-    s = slip_sign(mode)
-    if s == 0.0:
-        return 0.0
-    return P[PARAM.TRANS_KINETIC] * s * h6 * rel
-
-
-@njit(cache=True, inline="always")
-def _angle_event(k, x, P, mode):
-    """The hinge-angle event functions (k < EV_LEAVE_STOP) of a free hinge: LOCK q_i - gamma0,
-    STOP -q_i - STOP_TOL; -1 for a hinge that is held.  No assembly needed."""
-    if k < EV_STOP:
-        if mode[k - EV_LOCK] == FREE:
-            return x[STATE.Q9 + k - EV_LOCK] - P[PARAM.GAMMA0]
-        return -1.0
-    i = k - EV_STOP
-    if mode[i] == FREE:
-        return -x[STATE.Q9 + i] - STOP_TOL
-    return -1.0
-
-
-@njit(cache=True)
-def event_function(k, x, t, P, W, mode, rigid, sched, cache=None):
-    """Value of event function k at (x, t); an inactive event returns -1.  The clutch's and
-    the stops' functions take M and f from the assembly ``cache`` of (x, t)."""
-    if k < EV_LEAVE_STOP:
-        return _angle_event(k, x, P, mode)
-    if cache is None:
-        cache = new_cache()
-    gamma0 = P[PARAM.GAMMA0]
-    if k < EV_RELEASE:
-        i = k - EV_LEAVE_STOP
-        if mode[i] == STOP:
-            return stop_release_acceleration(x, t, P, W, mode, rigid, i, cache)
-        return -1.0
-    mean_q = 0.5 * (x[STATE.Q9] + x[STATE.Q9 + 1])
-    if k == EV_RELEASE:
-        # a release angle at or beyond gamma0 is full synchronization: the last lock, not a
-        # release, ends the coupling (with a slipping clutch the mean angle reaches gamma0
-        # exactly at that lock)
-        if mode[MODE_ENGAGED] != 0 and sched[0] < gamma0:
-            return mean_q - sched[0]
-        return -1.0
-    if k == EV_ENGAGE:
-        if mode[MODE_ENGAGED] == 0 and sched[1] < NO_ANGLE:
-            return mean_q - sched[1]
-        return -1.0
-    if k == EV_SLIP:
-        if mode[MODE_ENGAGED] == TRANS_STICK and (mode[0] == FREE or mode[1] == FREE):
-            cap = P[PARAM.TRANS_CAP]
-            if cap < math.inf:
-                return abs(transmission_torque(x, t, P, W, mode, rigid, cache)) - cap
-        return -1.0
-    s = slip_sign(mode)
-    if s != 0.0:
-        return -s * (x[STATE.U + SPEED.U9] - x[STATE.U + SPEED.U9 + 1])
-    return -1.0
-
-
-@njit(cache=True)
-def all_events(x, t, P, W, mode, rigid, sched, g, cache):
-    """Every event function at (x, t) into g (the assembly ``cache`` of (x, t) shared)."""
-    for k in range(NE):
-        g[k] = event_function(k, x, t, P, W, mode, rigid, sched, cache)
-
-
-@njit(cache=True)
-def angle_event_rate(k, x):
-    """d/dt of the hinge-angle event function k at x: u_i for LOCK (q_i - gamma0), -u_i for
-    STOP (-q_i - STOP_TOL); 0 for the other events."""
-    if k < EV_STOP:
-        return x[STATE.U + SPEED.U9 + k - EV_LOCK]
-    if k < EV_LEAVE_STOP:
-        return -x[STATE.U + SPEED.U9 + k - EV_STOP]
-    return 0.0
-
-
-@njit(cache=True, inline="always")
-def _event_slope(k, y, turn, acc, with_acc, mode):
-    """d/dt of event function k (``turn``: of minus its rate) along the motion at state y, in
-    closed form: the hinge-angle events' and the mean angle's from the rates in y, the clutch's
-    relative rate's (EV_STICK) and a turning point's from the accelerations ``acc`` (when
-    ``with_acc``); NaN where it is not known without another assembly."""
-    if turn:
-        if not with_acc:
-            return math.nan
-        if k < EV_STOP:
-            return -acc[STATE.U + SPEED.U9 + k - EV_LOCK]
-        return acc[STATE.U + SPEED.U9 + k - EV_STOP]
-    if k < EV_LEAVE_STOP:
-        return angle_event_rate(k, y)
-    if k == EV_RELEASE or k == EV_ENGAGE:
-        return 0.5 * (y[STATE.U + SPEED.U9] + y[STATE.U + SPEED.U9 + 1])
-    if k == EV_STICK and with_acc:
-        return -slip_sign(mode) * (acc[STATE.U + SPEED.U9] - acc[STATE.U + SPEED.U9 + 1])
-    return math.nan
-
-
-@njit(cache=True, inline="always")
-def _model_root(fa, fb, da, db):
-    """The root in (0, 1) of the polynomial model of an event function on its bracket, in the
-    bracket's unit s: the values fa < 0 <= fb at s = 0, 1 and the slopes da, db (d/ds, NaN
-    where unknown): the cubic Hermite interpolant with both, a parabola with one, the secant
-    with none.  Safeguarded Newton on the model (no physics is evaluated)."""
-    s = fa / (fa - fb)
-    if math.isnan(da) and math.isnan(db):
-        return s
-    if math.isnan(db):  # p(0) = fa, p'(0) = da, p(1) = fb
-        c0, c1, c2, c3 = fa, da, fb - fa - da, 0.0
-    elif math.isnan(da):  # p(0) = fa, p(1) = fb, p'(1) = db
-        c0, c1, c2, c3 = fa, 2.0 * (fb - fa) - db, db - (fb - fa), 0.0
-    else:  # cubic Hermite
-        c0, c1 = fa, da
-        c2 = 3.0 * (fb - fa) - 2.0 * da - db
-        c3 = 2.0 * (fa - fb) + da + db
-    lo = 0.0
-    hi = 1.0
-    for _ in range(40):
-        ps = c0 + s * (c1 + s * (c2 + s * c3))
-        if ps < 0.0:
-            lo = s
-        else:
-            hi = s
-        dps = c1 + s * (2.0 * c2 + 3.0 * s * c3)
-        sn = s - ps / dps if dps != 0.0 else -1.0
-        if not (sn > lo and sn < hi):
-            sn = 0.5 * (lo + hi)
-        if abs(sn - s) <= 1e-16:
-            return sn
-        s = sn
-    return s
-
-
-@njit(cache=True, inline="always")
-def _anchored_root(g0, s0, a, fa, b, fb):
-    """The root in (a, b) of the cubic through (0, g0) with slope s0 and through (a, fa),
-    (b, fb), 0 < a < b, fa < 0 <= fb: the model of an event function whose slope is known at
-    the step's start only, once the bracket has left it.  Safeguarded Newton on the cubic."""
-    ra = fa - g0 - s0 * a
-    rb = fb - g0 - s0 * b
-    det = a * a * b * b * (b - a)
-    c2 = (ra * b * b * b - rb * a * a * a) / det
-    c3 = (rb * a * a - ra * b * b) / det
-    t = (a * fb - b * fa) / (fb - fa)
-    lo = a
-    hi = b
-    for _ in range(40):
-        pt = g0 + t * (s0 + t * (c2 + t * c3))
-        if pt < 0.0:
-            lo = t
-        else:
-            hi = t
-        dpt = s0 + t * (2.0 * c2 + 3.0 * t * c3)
-        tn = t - pt / dpt if dpt != 0.0 else -1.0
-        if not (tn > lo and tn < hi):
-            tn = 0.5 * (lo + hi)
-        if abs(tn - t) <= 1e-16 * b:
-            return tn
-        t = tn
-    return t
-
-
-@njit(cache=True)
-def _locate(k, x, t, h, ga, gb, P, W, mode, rigid, sched, turn, k1, yh, wh, yb):
-    """The crossing of event k in (0, h]: returns the right end b of a bracket of width at
-    most TIME_TOL and the clutch's work over (0, b], with the state at b in ``yb``.
-
-    Each trial point is the root of a polynomial model of the event function on the bracket
-    (``_model_root``: its values at the ends and its slopes where they are known in closed form,
-    ``_event_slope``; ``_anchored_root``: the step start's value and slope with the ends' values,
-    once the bracket has left the start), and regula falsi with the Illinois rule where no
-    slope is known.
-    ``turn``: the function is minus the rate of hinge-angle event k (``angle_event_rate``),
-    whose crossing is the turning point (maximum) of that event function.  ``k1``: x'(x, t),
-    the first stage of every partial step.  ``yh``, ``wh``: the state at h and the work over
-    (0, h] (the caller has them); the partial step to b is the one the bracket's end was
-    evaluated at, so the caller cuts the step there without integrating it again (``yb`` may be
-    ``yh``)."""
-    a = 0.0
-    b = h
-    fa = ga
-    fb = gb
-    sa = _event_slope(k, x, turn, k1, True, mode)
-    sb = _event_slope(k, yh, turn, k1, False, mode)
-    s0 = sa  # the slope at the step's start, kept as the model's anchor
-    ia = fa  # the Illinois-scaled end values of regula falsi
-    ib = fb
-    side = 0
-    y = np.empty(NX)
-    at_y = new_cache()
-    yb[:] = yh  # (a copy onto itself when yb is yh)
-    wb = wh
-    for _ in range(100):
-        if b - a <= TIME_TOL:
-            break
-        if math.isnan(sa) and math.isnan(sb):
-            if a > 0.0 and not math.isnan(s0):
-                c = _anchored_root(ga, s0, a, fa, b, fb)
-            else:
-                c = (a * ib - b * ia) / (ib - ia)
-        else:
-            c = a + (b - a) * _model_root(fa, fb, (b - a) * sa, (b - a) * sb)
-        if not math.isfinite(c):
-            c = 0.5 * (a + b)
-        # at least TIME_TOL / 2 inside the bracket: a root next to one end (or at it, to
-        # rounding) is closed in by a point on its far side, not crept up on from one side
-        c = min(max(c, a + 0.5 * TIME_TOL), b - 0.5 * TIME_TOL)
-        wc = rk4_from_k1(x, t, c, P, W, mode, rigid, k1, y)
-        if turn:
-            fc = -angle_event_rate(k, y)
-        else:
-            fc = event_function(k, y, t + c, P, W, mode, rigid, sched, at_y)
-        sc = _event_slope(k, y, turn, k1, False, mode)
-        if fc >= 0.0:
-            b = c
-            fb = fc
-            ib = fc
-            sb = sc
-            yb[:] = y
-            wb = wc
-            if side == 1:
-                ia *= 0.5
-            side = 1
-        else:
-            a = c
-            fa = fc
-            ia = fc
-            sa = sc
-            if side == -1:
-                ib *= 0.5
-            side = -1
-    return b, wb
-
-
-@njit(cache=True)
-def _hidden_angle_crossing(k, x, xn, wn, t, h, g0k, P, W, mode, rigid, sched, k1, yk):
-    """The crossing of hinge-angle event k (LOCK or STOP of a free hinge) that the sub-step's
-    ends do not show: q_i passes its stop (or gamma0) and turns back inside (0, h), so the event
-    function is < 0 at both ends.  Its rate turning from > 0 to < 0 brackets its maximum; if
-    the function is >= 0 there, the first crossing lies in (0, t_max].  Returns its located
-    time and the clutch's work up to it (the state there in ``yk``), or -1.0 if there is none.
-    ``xn``, ``wn``: the state at h and the work over the sub-step."""
-    if k >= EV_LEAVE_STOP:
-        return -1.0, 0.0
-    wing = k - EV_LOCK if k < EV_STOP else k - EV_STOP
-    if mode[wing] != FREE:
-        return -1.0, 0.0
-    r0 = angle_event_rate(k, x)
-    r1 = angle_event_rate(k, xn)
-    if not (r0 > 0.0 and r1 < 0.0):
-        return -1.0, 0.0
-    # far from the crossing, the turn cannot reach it: over the step the function rises above
-    # its larger end value by less than h (|r0| + |r1|) + h^2 |g''(0)| (a Taylor bound with a
-    # factor of two on each term) plus TURN_MARGIN for the higher terms; then there is no
-    # crossing, and the located maximum (3-4 partial steps) would show the same
-    g1k = _angle_event(k, xn, P, mode)
-    accel = k1[STATE.U + SPEED.U9 + wing]
-    reach = h * (r0 - r1) + h * h * abs(accel) + TURN_MARGIN
-    if max(g0k, g1k) + reach < 0.0:
-        return -1.0, 0.0
-    t_max, w_max = _locate(k, x, t, h, -r0, -r1, P, W, mode, rigid, sched, True, k1, xn, wn, yk)
-    g_max = _angle_event(k, yk, P, mode)  # yk: the state at t_max
-    if g_max < 0.0:
-        return -1.0, 0.0
-    return _locate(k, x, t, t_max, g0k, g_max, P, W, mode, rigid, sched, False, k1, yk, w_max, yk)
-
-
-@njit(cache=True)
-def _earliest_crossing(first, th, x, t, g0, g1, P, W, mode, rigid, sched, k1, ycut, wcut):
-    """The step is cut at th for event ``first``; an event function that is < 0 at both ends of
-    the sub-step but >= 0 at th crossed unseen before th (and turned back): it comes first.
-    Located on (0, th] and repeated until no function has crossed before the cut.  ``ycut``,
-    ``wcut``: the state at th and the work up to it, updated with the cut; returns the event,
-    the cut and the work."""
-    g = np.empty(NE)
-    yk = np.empty(NX)
-    at_y = new_cache()
-    for _ in range(NE):
-        clear(at_y)
-        all_events(ycut, t + th, P, W, mode, rigid, sched, g, at_y)
-        earlier = False
-        for k in range(NE):
-            if k != first and g0[k] < 0.0 and g1[k] < 0.0 and g[k] >= 0.0:
-                tk, wk = _locate(
-                    k, x, t, th, g0[k], g[k], P, W, mode, rigid, sched, False, k1, ycut, wcut, yk
-                )
-                if tk < th:
-                    first = k
-                    th = tk
-                    ycut[:] = yk
-                    wcut = wk
-                    earlier = True
-        if not earlier:
-            break
-    return first, th, wcut
 
 
 @njit(cache=True)
@@ -771,11 +369,11 @@ def advance(x, mode, met, t, t_end, P, W, dt, sched, cache=None):
         wcut = work
         for k in range(NE):
             if g0[k] < 0.0 and g1[k] >= 0.0:
-                tk, wk = _locate(
+                tk, wk = locate_crossing(
                     k, x, t, h, g0[k], g1[k], P, W, mode, rigid, sched, False, k1, xn, work, yk
                 )
             elif g0[k] < 0.0:
-                tk, wk = _hidden_angle_crossing(
+                tk, wk = hidden_angle_crossing(
                     k, x, xn, work, t, h, g0[k], P, W, mode, rigid, sched, k1, yk
                 )
             else:
@@ -786,7 +384,7 @@ def advance(x, mode, met, t, t_end, P, W, dt, sched, cache=None):
                 ycut[:] = yk
                 wcut = wk
         if first >= 0:
-            first, th, wcut = _earliest_crossing(
+            first, th, wcut = earliest_crossing(
                 first, th, x, t, g0, g1, P, W, mode, rigid, sched, k1, ycut, wcut
             )
         if first < 0:

@@ -21,27 +21,29 @@ import numpy as np
 from deploy_env import checks
 from deploy_env.physics.cache import new_cache
 from deploy_env.physics.constraints import FREE, LOCK, MODE_ENGAGED, slip_sign
-from deploy_env.physics.geometry import hinge_axis, stowed_frame
-from deploy_env.physics.integrator import (
+from deploy_env.physics.events import (
     EV_LEAVE_STOP,
     EV_LOCK,
     EV_STICK,
     EV_STOP,
-    METRIC,
     NE,
     NO_ANGLE,
-    advance,
     angle_event_rate,
+    event_function,
+)
+from deploy_env.physics.geometry import hinge_axis, stowed_frame
+from deploy_env.physics.integrator import (
+    METRIC,
+    advance,
     apply_event,
     default_substep,
-    derivative,
-    event_function,
     new_metrics,
     resolve_contacts,
     set_transmission,
 )
 from deploy_env.physics.kinematics import euler_321
 from deploy_env.physics.params import PARAM, AircraftParams
+from deploy_env.physics.rk4 import derivative
 from deploy_env.physics.state import NX, SPEED, STATE
 from deploy_env.physics.validity import (
     invalid_reason,
