@@ -159,11 +159,32 @@ def _event_slope(k, y, turn, acc, with_acc, mode):
 
 
 @njit(cache=True, inline="always")
+def _cubic_root(c0, c1, c2, c3, x, lo, hi, tol):
+    """The root in (lo, hi) of c0 + c1 x + c2 x^2 + c3 x^3, negative at lo and >= 0 at hi:
+    Newton from x, bisection of the bracket where a step would leave it, stopped once a step
+    is at most ``tol``."""
+    for _ in range(40):
+        px = c0 + x * (c1 + x * (c2 + x * c3))
+        if px < 0.0:
+            lo = x
+        else:
+            hi = x
+        dpx = c1 + x * (2.0 * c2 + 3.0 * x * c3)
+        xn = x - px / dpx if dpx != 0.0 else -1.0
+        if not (xn > lo and xn < hi):
+            xn = 0.5 * (lo + hi)
+        if abs(xn - x) <= tol:
+            return xn
+        x = xn
+    return x
+
+
+@njit(cache=True, inline="always")
 def _model_root(fa, fb, da, db):
     """The root in (0, 1) of the polynomial model of an event function on its bracket, in the
     bracket's unit s: the values fa < 0 <= fb at s = 0, 1 and the slopes da, db (d/ds, NaN
     where unknown): the cubic Hermite interpolant with both, a parabola with one, the secant
-    with none.  Safeguarded Newton on the model (no physics is evaluated)."""
+    with none (no physics is evaluated)."""
     s = fa / (fa - fb)
     if math.isnan(da) and math.isnan(db):
         return s
@@ -175,51 +196,20 @@ def _model_root(fa, fb, da, db):
         c0, c1 = fa, da
         c2 = 3.0 * (fb - fa) - 2.0 * da - db
         c3 = 2.0 * (fa - fb) + da + db
-    lo = 0.0
-    hi = 1.0
-    for _ in range(40):
-        ps = c0 + s * (c1 + s * (c2 + s * c3))
-        if ps < 0.0:
-            lo = s
-        else:
-            hi = s
-        dps = c1 + s * (2.0 * c2 + 3.0 * s * c3)
-        sn = s - ps / dps if dps != 0.0 else -1.0
-        if not (sn > lo and sn < hi):
-            sn = 0.5 * (lo + hi)
-        if abs(sn - s) <= 1e-16:
-            return sn
-        s = sn
-    return s
+    return _cubic_root(c0, c1, c2, c3, s, 0.0, 1.0, 1e-16)
 
 
 @njit(cache=True, inline="always")
 def _anchored_root(g0, s0, a, fa, b, fb):
     """The root in (a, b) of the cubic through (0, g0) with slope s0 and through (a, fa),
     (b, fb), 0 < a < b, fa < 0 <= fb: the model of an event function whose slope is known at
-    the step's start only, once the bracket has left it.  Safeguarded Newton on the cubic."""
+    the step's start only, once the bracket has left it."""
     ra = fa - g0 - s0 * a
     rb = fb - g0 - s0 * b
     det = a * a * b * b * (b - a)
     c2 = (ra * b * b * b - rb * a * a * a) / det
     c3 = (rb * a * a - ra * b * b) / det
-    t = (a * fb - b * fa) / (fb - fa)
-    lo = a
-    hi = b
-    for _ in range(40):
-        pt = g0 + t * (s0 + t * (c2 + t * c3))
-        if pt < 0.0:
-            lo = t
-        else:
-            hi = t
-        dpt = s0 + t * (2.0 * c2 + 3.0 * t * c3)
-        tn = t - pt / dpt if dpt != 0.0 else -1.0
-        if not (tn > lo and tn < hi):
-            tn = 0.5 * (lo + hi)
-        if abs(tn - t) <= 1e-16 * b:
-            return tn
-        t = tn
-    return t
+    return _cubic_root(g0, s0, c2, c3, (a * fb - b * fa) / (fb - fa), a, b, 1e-16 * b)
 
 
 @njit(cache=True)
