@@ -334,3 +334,105 @@ def test_stop_crossed_and_recrossed_within_a_substep_is_caught():
     assert np.array_equal(mode, mode_r)
     assert np.max(np.abs(x[9:11] - xr[9:11])) < 1e-9
     assert np.max(np.abs(x[19:21] - xr[19:21])) < 1e-7
+
+
+# ----------------------------------------------------------------------------- event table
+def _table_value(k, x, t, P, W, mode, rigid, sched, params):
+    """Event function k from the table of deploy_env/physics/events.py, written out here."""
+    from deploy_env.physics.constraints import TRANS_SLIP_POS, TRANS_STICK, transmission_torque
+
+    q = x[STATE.Q9 : STATE.Q9 + 2]
+    u = x[STATE.U + SPEED.U9 : STATE.U + SPEED.U9 + 2]
+    gamma0 = math.radians(params.gamma0_deg)
+    engaged = mode[2]
+    if k < 2:  # LOCK
+        return q[k] - gamma0 if mode[k] == FREE else -1.0
+    if k < 4:  # STOP
+        return -q[k - 2] - 1e-14 if mode[k - 2] == FREE else -1.0
+    if k < 6:  # LEAVE_STOP
+        i = k - 4
+        return stop_release_acceleration(x, t, P, W, mode, rigid, i) if mode[i] == STOP else -1.0
+    mean = 0.5 * (q[0] + q[1])
+    if k == 6:  # RELEASE
+        return mean - sched[0] if engaged != 0 and sched[0] < gamma0 else -1.0
+    if k == 7:  # ENGAGE
+        return mean - sched[1] if engaged == 0 and sched[1] < NO_ANGLE else -1.0
+    if k == 8:  # SLIP
+        cap = params.transmission_torque_capacity
+        if engaged == TRANS_STICK and FREE in (mode[0], mode[1]) and cap < math.inf:
+            return abs(transmission_torque(x, t, P, W, mode, rigid)) - cap
+        return -1.0
+    s = {TRANS_SLIP_POS: 1.0, TRANS_SLIP_NEG: -1.0}.get(engaged, 0.0)  # STICK
+    return -s * (u[0] - u[1]) if s != 0.0 else -1.0
+
+
+@pytest.mark.parametrize("capacity", [2.0, math.inf])
+def test_all_events_is_the_event_table_bit_for_bit(capacity):
+    """``all_events`` (the scalar path the integrator takes) and ``event_function`` give, for
+    every event, hinge mode and transmission state, the value of the event table, to the bit."""
+    from deploy_env.physics.events import NE, all_events, event_function
+
+    params = AircraftParams(transmission_torque_capacity=capacity)
+    P = params.pack()
+    W = wind_vector((0.0, 9.0, 0.0))
+    rng = np.random.default_rng(4)
+    x = initial_state(params, 30.0)
+    g = np.empty(NE)
+    for _ in range(40):
+        x[STATE.Q9 : STATE.Q9 + 2] = rng.uniform(-0.05, 2.2, 2)
+        x[STATE.U + SPEED.U9 : STATE.U + SPEED.U9 + 2] = rng.normal(0.0, 5.0, 2)
+        sched = np.array([rng.choice([0.5, 1.5, 3.0]), rng.choice([0.8, NO_ANGLE])])
+        for mode_b in (FREE, STOP, LOCK):
+            for mode_c in (FREE, STOP, LOCK):
+                for engaged in range(4):
+                    mode = np.array([mode_b, mode_c, engaged], dtype=np.int64)
+                    all_events(x, 0.1, P, W, mode, params.rigid, sched, g, np.zeros(133))
+                    for k in range(NE):
+                        want = _table_value(k, x, 0.1, P, W, mode, params.rigid, sched, params)
+                        one = event_function(k, x, 0.1, P, W, mode, params.rigid, sched)
+                        # the same float64 (NaN too: a slipping rigid clutch has no torque)
+                        same = np.array([g[k], one, want]).view(np.int64)
+                        assert (same == same[2]).all(), (k, mode, g[k], one, want)
+
+
+def test_turns_back_is_the_precondition_of_the_hidden_crossing():
+    """The integrator locates a hidden hinge-angle crossing only where ``turns_back`` says the
+    event's rate turns from > 0 to < 0 on a free hinge: everywhere else the location itself
+    finds none (so skipping the call changes nothing)."""
+    from deploy_env.physics.events import angle_event_wing, hidden_angle_crossing, turns_back
+    from deploy_env.physics.rk4 import derivative, rk4_from_k1
+
+    params = AircraftParams()
+    P = params.pack()
+    W = wind_vector((0.0, 9.0, 0.0))
+    rng = np.random.default_rng(5)
+    x0 = initial_state(params, 30.0)
+    checked = 0
+    for _ in range(60):
+        x = x0.copy()
+        x[STATE.Q9 : STATE.Q9 + 2] = rng.uniform(0.0, 2.2, 2)
+        x[STATE.U + SPEED.U9 : STATE.U + SPEED.U9 + 2] = rng.normal(0.0, 3.0, 2)
+        mode = np.array([rng.choice([FREE, LOCK]), FREE, 0], dtype=np.int64)
+        sched = np.array([NO_ANGLE, NO_ANGLE])
+        k1, xn, yk = np.empty(21), np.empty(21), np.empty(21)
+        derivative(x, 0.0, P, W, mode, params.rigid, k1)
+        h = 5e-3
+        work = rk4_from_k1(x, 0.0, h, P, W, mode, params.rigid, k1, xn)
+        for k in range(4):
+            i = angle_event_wing(k)
+            u0, u1 = x[STATE.U + SPEED.U9 + i], xn[STATE.U + SPEED.U9 + i]
+            rate0, rate1 = (u0, u1) if k < 2 else (-u0, -u1)  # of q_i - gamma0, -q_i - tol
+            expected = mode[i] == FREE and rate0 > 0.0 and rate1 < 0.0
+            assert turns_back(k, mode[i], u0, u1) == expected
+            if expected:
+                continue
+            gamma0 = math.radians(params.gamma0_deg)
+            g0 = x[STATE.Q9 + i] - gamma0 if k < 2 else -x[STATE.Q9 + i] - 1e-14
+            if g0 >= 0.0:
+                continue
+            tk, _ = hidden_angle_crossing(
+                k, x, xn, work, 0.0, h, g0, P, W, mode, params.rigid, sched, k1, yk
+            )
+            assert tk == -1.0
+            checked += 1
+    assert checked > 100

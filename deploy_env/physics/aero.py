@@ -10,7 +10,7 @@ import math
 
 from numba import njit
 
-from deploy_env.physics.bodyflow import body_crossflow_perturbation, munk_loads
+from deploy_env.physics.bodyflow import crossflow_perturbation_at, munk_loads
 from deploy_env.physics.params import PARAM
 from deploy_env.physics.state import SPEED
 
@@ -52,16 +52,35 @@ def wing_aero(P, wing, v, w, wA, lam, eta, p, CB, wrel, rho, f):
     body_flow = P[PARAM.BODY_FLOW] > 0.5
     radius = 0.5 * P[PARAM.FDIAM]
     half_length = 0.5 * P[PARAM.FLEN]
+    # the body flow's inputs as scalars: the strip loop reads no array (no reference counting)
+    wA0, wA1, wA2 = wA[0], wA[1], wA[2]
+    ux_body = wA0 - v[0]
+    vb1, vb2, wb1, wb2 = v[1], v[2], w[1], w[2]
+    wake_ratio, wake_len = P[PARAM.WAKE_RATIO], P[PARAM.WAKE_LEN]
+    px, py, pz = p[0], p[1], p[2]
     fs0 = fs1 = fs2 = 0.0
     mh0 = mh1 = mh2 = 0.0
     for j in range(n):
         s = (j + 0.5) * ds
-        Vx = wA[0] - (v0 + s * d0)
-        Vy = wA[1] - (v1 + s * d1)
-        Vz = wA[2] - (v2 + s * d2)
+        Vx = wA0 - (v0 + s * d0)
+        Vy = wA1 - (v1 + s * d1)
+        Vz = wA2 - (v2 + s * d2)
         if body_flow:  # the fuselage's cross-flow at the strip's hinge-line point (MODEL.md 2.4)
-            dy, dz = body_crossflow_perturbation(
-                P, p[0] + s * b10, p[1] + s * b11, p[2] + s * b12, v, w, wA, radius, half_length
+            dy, dz = crossflow_perturbation_at(
+                px + s * b10,
+                py + s * b11,
+                pz + s * b12,
+                ux_body,
+                wA1,
+                wA2,
+                vb1,
+                vb2,
+                wb1,
+                wb2,
+                wake_ratio,
+                wake_len,
+                radius,
+                half_length,
             )
             Vy += dy
             Vz += dz

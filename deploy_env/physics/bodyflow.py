@@ -34,7 +34,34 @@ def _logistic(t):
 
 @njit(cache=True, inline="always")
 def body_crossflow_perturbation(P, xs, ys, zs, v, w, wA, radius, half_length):
-    """Change (y, z components in A) of the air velocity at (xs, ys, zs) due to the fuselage.
+    """Change (y, z components in A) of the air velocity at (xs, ys, zs) due to the fuselage:
+    :func:`crossflow_perturbation_at` of the body's velocity ``v``, rate ``w`` and the wind
+    ``wA`` (in A), with the wake parameters of ``P``."""
+    return crossflow_perturbation_at(
+        xs,
+        ys,
+        zs,
+        wA[0] - v[0],
+        wA[1],
+        wA[2],
+        v[1],
+        v[2],
+        w[1],
+        w[2],
+        P[PARAM.WAKE_RATIO],
+        P[PARAM.WAKE_LEN],
+        radius,
+        half_length,
+    )
+
+
+@njit(cache=True, inline="always")
+def crossflow_perturbation_at(
+    xs, ys, zs, ux, wA1, wA2, v1, v2, w1, w2, ratio, wake_len, radius, half_length
+):
+    """:func:`body_crossflow_perturbation` on scalars (the strip loop's form: no array is
+    touched per strip, so the compiled loop holds no reference counting); ``ux`` = wA[0] -
+    v[0], the axial air velocity, < 0 when the nose leads.
 
     At body station xs the flow normal to the axis is the 2-D flow of the local cross-flow U
     (the air relative to the axis point (xs, 0, 0)) about a circle of the body's radius a.  Its
@@ -46,8 +73,8 @@ def body_crossflow_perturbation(P, xs, ys, zs, v, w, wA, radius, half_length):
     travel = the cross-flow distance covered since the leading end (impulsive-flow analogy,
     Allen & Perkins NACA Report 1048).
     """
-    uy = wA[1] - (v[1] + w[2] * xs)
-    uz = wA[2] - (v[2] - w[1] * xs)
+    uy = wA1 - (v1 + w2 * xs)
+    uz = wA2 - (v2 - w1 * xs)
     r2 = ys * ys + zs * zs
     a2 = radius * radius
     if r2 <= 1e-6 * a2:  # (never reached: the strips lie outside the body)
@@ -65,7 +92,6 @@ def body_crossflow_perturbation(P, xs, ys, zs, v, w, wA, radius, half_length):
     ut = (-zs * uy + ys * uz) / r2  # (U . t) / r with t = (-z, y) / r
     dy = -k * ut * zs
     dz = k * ut * ys
-    ratio = P[PARAM.WAKE_RATIO]
     u2 = uy * uy + uz * uz
     if ratio < 1.0 and u2 > 0.0:
         un = math.sqrt(u2)
@@ -74,10 +100,9 @@ def body_crossflow_perturbation(P, xs, ys, zs, v, w, wA, radius, half_length):
         edge = WAKE_EDGE * radius
         inside = _logistic(down / edge)  # (a product of edges >= 0: once 0, it stays 0)
         if inside > 0.0:
-            inside *= _logistic((P[PARAM.WAKE_LEN] - down) / (2.0 * edge))
+            inside *= _logistic((wake_len - down) / (2.0 * edge))
             inside *= _logistic((radius - lateral) / edge)
         if inside > 1e-12:
-            ux = wA[0] - v[0]  # axial air velocity: < 0 when the nose leads
             lead = half_length - xs if ux <= 0.0 else xs + half_length
             travel = max(lead, 0.0) * un
             aux = abs(ux) * 2.0 * radius

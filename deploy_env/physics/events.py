@@ -43,6 +43,8 @@ from deploy_env.physics.constraints import (
     FREE,
     MODE_ENGAGED,
     STOP,
+    TRANS_SLIP_NEG,
+    TRANS_SLIP_POS,
     TRANS_STICK,
     slip_sign,
     stop_release_acceleration,
@@ -68,62 +70,114 @@ TURN_MARGIN = 1e-2  # rad: slack of the bound on a hinge angle's turn inside one
 
 
 @njit(cache=True, inline="always")
-def _angle_event(k, x, P, mode):
+def _hinge_event(k, q9, q10, gamma0, mode_b, mode_c):
     """The hinge-angle event functions (k < EV_LEAVE_STOP) of a free hinge: LOCK q_i - gamma0,
     STOP -q_i - STOP_TOL; -1 for a hinge that is held.  No assembly needed."""
     if k < EV_STOP:
-        if mode[k - EV_LOCK] == FREE:
-            return x[STATE.Q9 + k - EV_LOCK] - P[PARAM.GAMMA0]
+        wing = k - EV_LOCK
+        if (mode_b if wing == 0 else mode_c) == FREE:
+            return (q9 if wing == 0 else q10) - gamma0
         return -1.0
-    i = k - EV_STOP
-    if mode[i] == FREE:
-        return -x[STATE.Q9 + i] - STOP_TOL
+    wing = k - EV_STOP
+    if (mode_b if wing == 0 else mode_c) == FREE:
+        return -(q9 if wing == 0 else q10) - STOP_TOL
     return -1.0
+
+
+@njit(cache=True, inline="always")
+def _angle_event(k, x, P, mode):
+    """:func:`_hinge_event` of state x."""
+    return _hinge_event(k, x[STATE.Q9], x[STATE.Q9 + 1], P[PARAM.GAMMA0], mode[0], mode[1])
+
+
+@njit(cache=True, inline="always")
+def _needs_assembly(k, mode_b, mode_c, engaged, capacity):
+    """True if event function k is the one of a stopped hinge's release (LEAVE_STOP) or of a
+    sticking clutch's capacity (SLIP): those take M and f; every other one is a function of
+    the hinge angles and rates."""
+    if k == EV_LEAVE_STOP:
+        return mode_b == STOP
+    if k == EV_LEAVE_STOP + 1:
+        return mode_c == STOP
+    if k == EV_SLIP:
+        return engaged == TRANS_STICK and (mode_b == FREE or mode_c == FREE) and capacity < math.inf
+    return False
+
+
+@njit(cache=True, inline="always")
+def _plain_event(k, q9, q10, u9, u10, gamma0, mode_b, mode_c, engaged, release_at, engage_at):
+    """Event function k where it needs no assembly (not :func:`_needs_assembly`), from
+    scalars; -1 for an inactive event."""
+    if k < EV_LEAVE_STOP:
+        return _hinge_event(k, q9, q10, gamma0, mode_b, mode_c)
+    if k == EV_RELEASE:
+        # a release angle at or beyond gamma0 is full synchronization: the last lock, not a
+        # release, ends the coupling (with a slipping clutch the mean angle reaches gamma0
+        # exactly at that lock)
+        if engaged != 0 and release_at < gamma0:
+            return 0.5 * (q9 + q10) - release_at
+        return -1.0
+    if k == EV_ENGAGE:
+        if engaged == 0 and engage_at < NO_ANGLE:
+            return 0.5 * (q9 + q10) - engage_at
+        return -1.0
+    if k == EV_STICK:
+        s = 1.0 if engaged == TRANS_SLIP_POS else (-1.0 if engaged == TRANS_SLIP_NEG else 0.0)
+        if s != 0.0:
+            return -s * (u9 - u10)
+    return -1.0  # LEAVE_STOP off the stop, SLIP without a sticking clutch of finite capacity
+
+
+@njit(cache=True)
+def _assembled_event(k, x, t, P, W, mode, rigid, cache):
+    """Event function k where :func:`_needs_assembly`: a stopped hinge's acceleration with the
+    stop let go, or the excess of the clutch's torque over its capacity."""
+    if k < EV_RELEASE:
+        return stop_release_acceleration(x, t, P, W, mode, rigid, k - EV_LEAVE_STOP, cache)
+    return abs(transmission_torque(x, t, P, W, mode, rigid, cache)) - P[PARAM.TRANS_CAP]
 
 
 @njit(cache=True)
 def event_function(k, x, t, P, W, mode, rigid, sched, cache=None):
     """Value of event function k at (x, t); an inactive event returns -1.  The clutch's and
     the stops' functions take M and f from the assembly ``cache`` of (x, t)."""
-    if k < EV_LEAVE_STOP:
-        return _angle_event(k, x, P, mode)
-    if cache is None:
-        cache = new_cache()
-    gamma0 = P[PARAM.GAMMA0]
-    if k < EV_RELEASE:
-        i = k - EV_LEAVE_STOP
-        if mode[i] == STOP:
-            return stop_release_acceleration(x, t, P, W, mode, rigid, i, cache)
-        return -1.0
-    mean_q = 0.5 * (x[STATE.Q9] + x[STATE.Q9 + 1])
-    if k == EV_RELEASE:
-        # a release angle at or beyond gamma0 is full synchronization: the last lock, not a
-        # release, ends the coupling (with a slipping clutch the mean angle reaches gamma0
-        # exactly at that lock)
-        if mode[MODE_ENGAGED] != 0 and sched[0] < gamma0:
-            return mean_q - sched[0]
-        return -1.0
-    if k == EV_ENGAGE:
-        if mode[MODE_ENGAGED] == 0 and sched[1] < NO_ANGLE:
-            return mean_q - sched[1]
-        return -1.0
-    if k == EV_SLIP:
-        if mode[MODE_ENGAGED] == TRANS_STICK and (mode[0] == FREE or mode[1] == FREE):
-            cap = P[PARAM.TRANS_CAP]
-            if cap < math.inf:
-                return abs(transmission_torque(x, t, P, W, mode, rigid, cache)) - cap
-        return -1.0
-    s = slip_sign(mode)
-    if s != 0.0:
-        return -s * (x[STATE.U + SPEED.U9] - x[STATE.U + SPEED.U9 + 1])
-    return -1.0
+    if _needs_assembly(k, mode[0], mode[1], mode[MODE_ENGAGED], P[PARAM.TRANS_CAP]):
+        if cache is None:
+            cache = new_cache()
+        return _assembled_event(k, x, t, P, W, mode, rigid, cache)
+    i = STATE.U + SPEED.U9
+    return _plain_event(
+        k,
+        x[STATE.Q9],
+        x[STATE.Q9 + 1],
+        x[i],
+        x[i + 1],
+        P[PARAM.GAMMA0],
+        mode[0],
+        mode[1],
+        mode[MODE_ENGAGED],
+        sched[0],
+        sched[1],
+    )
 
 
 @njit(cache=True)
 def all_events(x, t, P, W, mode, rigid, sched, g, cache):
-    """Every event function at (x, t) into g (the assembly ``cache`` of (x, t) shared)."""
+    """Every event function at (x, t) into g (the assembly ``cache`` of (x, t) shared).  The
+    state's scalars are read once and the functions without an assembly evaluated on them:
+    no call per event, whose seven arrays would each be reference-counted."""
+    i = STATE.U + SPEED.U9
+    q9, q10, u9, u10 = x[STATE.Q9], x[STATE.Q9 + 1], x[i], x[i + 1]
+    gamma0, capacity = P[PARAM.GAMMA0], P[PARAM.TRANS_CAP]
+    mode_b, mode_c, engaged = mode[0], mode[1], mode[MODE_ENGAGED]
+    release_at, engage_at = sched[0], sched[1]
     for k in range(NE):
-        g[k] = event_function(k, x, t, P, W, mode, rigid, sched, cache)
+        if _needs_assembly(k, mode_b, mode_c, engaged, capacity):
+            g[k] = _assembled_event(k, x, t, P, W, mode, rigid, cache)
+        else:
+            g[k] = _plain_event(
+                k, q9, q10, u9, u10, gamma0, mode_b, mode_c, engaged, release_at, engage_at
+            )
 
 
 @njit(cache=True)
@@ -284,6 +338,26 @@ def locate_crossing(k, x, t, h, ga, gb, P, W, mode, rigid, sched, turn, k1, yh, 
     return b, wb
 
 
+@njit(cache=True, inline="always")
+def angle_event_wing(k):
+    """The hinge (0: wing B, 1: wing C) of hinge-angle event k (k < EV_LEAVE_STOP)."""
+    return k - EV_LOCK if k < EV_STOP else k - EV_STOP
+
+
+@njit(cache=True, inline="always")
+def turns_back(k, hinge_mode, u_start, u_end):
+    """The precondition of :func:`hidden_angle_crossing` on scalars, for hinge-angle event k
+    (k < EV_LEAVE_STOP): the hinge is free in ``hinge_mode`` and the event function's rate (u
+    for LOCK, -u for STOP; u_start, u_end: the hinge's rate at the sub-step's ends) turns from
+    > 0 to < 0.  The integrator calls the location only then: a call costs the reference
+    counting of its arrays, and most events are inactive or far from turning."""
+    if hinge_mode != FREE:
+        return False
+    if k < EV_STOP:
+        return u_start > 0.0 and u_end < 0.0
+    return -u_start > 0.0 and -u_end < 0.0
+
+
 @njit(cache=True)
 def hidden_angle_crossing(k, x, xn, wn, t, h, g0k, P, W, mode, rigid, sched, k1, yk):
     """The crossing of hinge-angle event k (LOCK or STOP of a free hinge) that the sub-step's
@@ -294,7 +368,7 @@ def hidden_angle_crossing(k, x, xn, wn, t, h, g0k, P, W, mode, rigid, sched, k1,
     ``xn``, ``wn``: the state at h and the work over the sub-step."""
     if k >= EV_LEAVE_STOP:
         return -1.0, 0.0
-    wing = k - EV_LOCK if k < EV_STOP else k - EV_STOP
+    wing = angle_event_wing(k)
     if mode[wing] != FREE:
         return -1.0, 0.0
     r0 = angle_event_rate(k, x)

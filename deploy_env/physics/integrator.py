@@ -52,9 +52,11 @@ from deploy_env.physics.events import (
     EV_STOP,
     NE,
     all_events,
+    angle_event_wing,
     earliest_crossing,
     hidden_angle_crossing,
     locate_crossing,
+    turns_back,
 )
 from deploy_env.physics.kinematics import euler_321
 from deploy_env.physics.params import PARAM
@@ -372,7 +374,16 @@ def advance(x, mode, met, t, t_end, P, W, dt, sched, cache=None):
                 tk, wk = locate_crossing(
                     k, x, t, h, g0[k], g1[k], P, W, mode, rigid, sched, False, k1, xn, work, yk
                 )
-            elif g0[k] < 0.0:
+            elif (
+                g0[k] < 0.0
+                and k < EV_LEAVE_STOP
+                and turns_back(
+                    k,
+                    mode[angle_event_wing(k)],
+                    x[STATE.U + SPEED.U9 + angle_event_wing(k)],
+                    xn[STATE.U + SPEED.U9 + angle_event_wing(k)],
+                )
+            ):
                 tk, wk = hidden_angle_crossing(
                     k, x, xn, work, t, h, g0[k], P, W, mode, rigid, sched, k1, yk
                 )
