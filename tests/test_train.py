@@ -166,8 +166,15 @@ def test_resume_after_interruption(tmp_path, monkeypatch):
     assert e.value.code == 130
     assert progress_steps(out)[-1] == 2560  # logged past the last checkpoint (2048)
     monkeypatch.setattr(callbacks.Run, "on_rollout_start", original)
+    latest = json.loads((out / "checkpoints" / "latest.json").read_text())["path"]
+    before = json.loads((out / "checkpoints" / latest / "checkpoint.json").read_text())
     res = train_main(["--resume", "--out", str(out), "--no-final-eval", "--quiet"])  # to 3072
     assert res["num_timesteps"] == 3072
+    # the records count the first process's training CPU up to the checkpoint, too
+    assert before["train_cpu_seconds"] > 0.0
+    assert res["resumed_cpu_seconds"] == before["train_cpu_seconds"]
+    assert res["train_cpu_seconds"] > before["train_cpu_seconds"]
+    assert res["total_cpu_seconds"] >= res["train_cpu_seconds"]
     steps = progress_steps(out)  # 2560 once: the rows past the checkpoint were dropped
     assert sorted(steps) == steps and set(steps) == {512, 1024, 1536, 2048, 2560, 3072}
     assert steps.count(2560) == 1

@@ -149,6 +149,10 @@ class Run:
         self.last_eval = state.get("last_eval", -(10**18))
         self.last_ckpt = state.get("last_ckpt", -(10**18))
         self.history = list(state.get("history", []))
+        # the training CPU of the processes before a resume, up to the checkpoint resumed from
+        # (a run's records count the CPU that trained its model, not only the last process's)
+        self.cpu_before = float(state.get("train_cpu_seconds", 0.0))
+        self.cpu_start = time.process_time()
         best_json = self.out / "best" / "best.json"
         if state and best_json.is_file():  # a best model saved after the checkpoint
             try:
@@ -165,7 +169,13 @@ class Run:
             "last_eval": self.last_eval,
             "last_ckpt": self.last_ckpt,
             "history": self.history,
+            "train_cpu_seconds": self.train_cpu_seconds(),
         }
+
+    def train_cpu_seconds(self) -> float:
+        """The run's training CPU so far: this process's and, resumed, the earlier ones' up to
+        the checkpoint (the work between that checkpoint and an interruption is not counted)."""
+        return self.cpu_before + time.process_time() - self.cpu_start
 
     def validate(self, model) -> dict:
         t0 = time.perf_counter()

@@ -566,7 +566,10 @@ def main(argv=None, on_validate=None, source=None) -> dict:
                 result["comparison_seconds"] = time.perf_counter() - t1
                 report(result, args)
             result["total_seconds"] = time.perf_counter() - t0
-            result["total_cpu_seconds"] = time.process_time() - cpu0
+            # with the training CPU of the processes before a resume (train_cpu_seconds too)
+            result["total_cpu_seconds"] = (
+                time.process_time() - cpu0 + result.get("resumed_cpu_seconds", 0.0)
+            )
             atomic_write(args.out / "results.json", json_text(result), "results.json")
         except KeyboardInterrupt as e:
             print(

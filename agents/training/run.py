@@ -246,7 +246,6 @@ def train(args, hp, config: dict, on_validate=None, source=None) -> dict:
     write_json(out / "config.json", config)
 
     t_start = time.perf_counter()
-    cpu_start = time.process_time()
     if resume is not None:
         restore_rng_states(base_env, state["rng"])
         resume_step = int(state["num_timesteps"])
@@ -283,7 +282,8 @@ def train(args, hp, config: dict, on_validate=None, source=None) -> dict:
         "model": model,
         "num_timesteps": int(model.num_timesteps),
         "train_seconds": time.perf_counter() - t_start,
-        "train_cpu_seconds": time.process_time() - cpu_start,
+        "train_cpu_seconds": run.train_cpu_seconds(),
+        "resumed_cpu_seconds": run.cpu_before,
         "best_step": run.best_step,
         "best_val_return": run.best_return,
         "validation_history": run.history,
