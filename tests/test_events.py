@@ -28,7 +28,7 @@ from deploy_env.physics.events import NO_ANGLE
 from deploy_env.physics.integrator import METRIC, advance, new_metrics, set_transmission
 from deploy_env.physics.params import AircraftParams
 from deploy_env.physics.simulate import Schedule, _reference_segment, initial_state, simulate
-from deploy_env.physics.state import NU, SPEED, STATE
+from deploy_env.physics.state import NU, NX, SPEED, STATE
 from deploy_env.wind.field import wind_vector
 
 RIGID = math.inf
@@ -370,6 +370,7 @@ def _table_value(k, x, t, P, W, mode, rigid, sched, params):
 def test_all_events_is_the_event_table_bit_for_bit(capacity):
     """``all_events`` (the scalar path the integrator takes) and ``event_function`` give, for
     every event, hinge mode and transmission state, the value of the event table, to the bit."""
+    from deploy_env.physics.cache import new_cache
     from deploy_env.physics.events import NE, all_events, event_function
 
     params = AircraftParams(transmission_torque_capacity=capacity)
@@ -386,7 +387,7 @@ def test_all_events_is_the_event_table_bit_for_bit(capacity):
             for mode_c in (FREE, STOP, LOCK):
                 for engaged in range(4):
                     mode = np.array([mode_b, mode_c, engaged], dtype=np.int64)
-                    all_events(x, 0.1, P, W, mode, params.rigid, sched, g, np.zeros(133))
+                    all_events(x, 0.1, P, W, mode, params.rigid, sched, g, new_cache())
                     for k in range(NE):
                         want = _table_value(k, x, 0.1, P, W, mode, params.rigid, sched, params)
                         one = event_function(k, x, 0.1, P, W, mode, params.rigid, sched)
@@ -414,7 +415,7 @@ def test_turns_back_is_the_precondition_of_the_hidden_crossing():
         x[STATE.U + SPEED.U9 : STATE.U + SPEED.U9 + 2] = rng.normal(0.0, 3.0, 2)
         mode = np.array([rng.choice([FREE, LOCK]), FREE, 0], dtype=np.int64)
         sched = np.array([NO_ANGLE, NO_ANGLE])
-        k1, xn, yk = np.empty(21), np.empty(21), np.empty(21)
+        k1, xn, yk = np.empty(NX), np.empty(NX), np.empty(NX)
         derivative(x, 0.0, P, W, mode, params.rigid, k1)
         h = 5e-3
         work = rk4_from_k1(x, 0.0, h, P, W, mode, params.rigid, k1, xn)

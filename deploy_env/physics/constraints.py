@@ -40,14 +40,21 @@ TRANS_SLIP_POS = 2
 TRANS_SLIP_NEG = 3
 
 
+@njit(cache=True, inline="always")
+def transmission_slip_sign(engaged):
+    """sgn(u9 - u10) of a clutch in transmission state ``engaged`` (a mode's MODE_ENGAGED
+    entry) if it slips, 0.0 when it does not."""
+    if engaged == TRANS_SLIP_POS:
+        return 1.0
+    if engaged == TRANS_SLIP_NEG:
+        return -1.0
+    return 0.0
+
+
 @njit(cache=True)
 def slip_sign(mode):
     """sgn(u9 - u10) of a slipping clutch, 0.0 when not slipping."""
-    if mode[MODE_ENGAGED] == TRANS_SLIP_POS:
-        return 1.0
-    if mode[MODE_ENGAGED] == TRANS_SLIP_NEG:
-        return -1.0
-    return 0.0
+    return transmission_slip_sign(mode[MODE_ENGAGED])
 
 
 @njit(cache=True)

@@ -43,11 +43,10 @@ from deploy_env.physics.constraints import (
     FREE,
     MODE_ENGAGED,
     STOP,
-    TRANS_SLIP_NEG,
-    TRANS_SLIP_POS,
     TRANS_STICK,
     slip_sign,
     stop_release_acceleration,
+    transmission_slip_sign,
     transmission_torque,
 )
 from deploy_env.physics.params import PARAM
@@ -70,18 +69,20 @@ TURN_MARGIN = 1e-2  # rad: slack of the bound on a hinge angle's turn inside one
 
 
 @njit(cache=True, inline="always")
+def angle_event_wing(k):
+    """The hinge (0: wing B, 1: wing C) of hinge-angle event k (k < EV_LEAVE_STOP)."""
+    return k - EV_LOCK if k < EV_STOP else k - EV_STOP
+
+
+@njit(cache=True, inline="always")
 def _hinge_event(k, q9, q10, gamma0, mode_b, mode_c):
     """The hinge-angle event functions (k < EV_LEAVE_STOP) of a free hinge: LOCK q_i - gamma0,
     STOP -q_i - STOP_TOL; -1 for a hinge that is held.  No assembly needed."""
-    if k < EV_STOP:
-        wing = k - EV_LOCK
-        if (mode_b if wing == 0 else mode_c) == FREE:
-            return (q9 if wing == 0 else q10) - gamma0
+    wing = angle_event_wing(k)
+    if (mode_b if wing == 0 else mode_c) != FREE:
         return -1.0
-    wing = k - EV_STOP
-    if (mode_b if wing == 0 else mode_c) == FREE:
-        return -(q9 if wing == 0 else q10) - STOP_TOL
-    return -1.0
+    q = q9 if wing == 0 else q10
+    return q - gamma0 if k < EV_STOP else -q - STOP_TOL
 
 
 @njit(cache=True, inline="always")
@@ -122,7 +123,7 @@ def _plain_event(k, q9, q10, u9, u10, gamma0, mode_b, mode_c, engaged, release_a
             return 0.5 * (q9 + q10) - engage_at
         return -1.0
     if k == EV_STICK:
-        s = 1.0 if engaged == TRANS_SLIP_POS else (-1.0 if engaged == TRANS_SLIP_NEG else 0.0)
+        s = transmission_slip_sign(engaged)
         if s != 0.0:
             return -s * (u9 - u10)
     return -1.0  # LEAVE_STOP off the stop, SLIP without a sticking clutch of finite capacity
@@ -339,12 +340,6 @@ def locate_crossing(k, x, t, h, ga, gb, P, W, mode, rigid, sched, turn, k1, yh, 
 
 
 @njit(cache=True, inline="always")
-def angle_event_wing(k):
-    """The hinge (0: wing B, 1: wing C) of hinge-angle event k (k < EV_LEAVE_STOP)."""
-    return k - EV_LOCK if k < EV_STOP else k - EV_STOP
-
-
-@njit(cache=True, inline="always")
 def turns_back(k, hinge_mode, u_start, u_end):
     """The precondition of :func:`hidden_angle_crossing` on scalars, for hinge-angle event k
     (k < EV_LEAVE_STOP): the hinge is free in ``hinge_mode`` and the event function's rate (u
@@ -369,18 +364,17 @@ def hidden_angle_crossing(k, x, xn, wn, t, h, g0k, P, W, mode, rigid, sched, k1,
     if k >= EV_LEAVE_STOP:
         return -1.0, 0.0
     wing = angle_event_wing(k)
-    if mode[wing] != FREE:
+    iu = STATE.U + SPEED.U9 + wing
+    if not turns_back(k, mode[wing], x[iu], xn[iu]):
         return -1.0, 0.0
     r0 = angle_event_rate(k, x)
     r1 = angle_event_rate(k, xn)
-    if not (r0 > 0.0 and r1 < 0.0):
-        return -1.0, 0.0
     # far from the crossing, the turn cannot reach it: over the step the function rises above
     # its larger end value by less than h (|r0| + |r1|) + h^2 |g''(0)| (a Taylor bound with a
     # factor of two on each term) plus TURN_MARGIN for the higher terms; then there is no
     # crossing, and the located maximum (3-4 partial steps) would show the same
     g1k = _angle_event(k, xn, P, mode)
-    accel = k1[STATE.U + SPEED.U9 + wing]
+    accel = k1[iu]
     reach = h * (r0 - r1) + h * h * abs(accel) + TURN_MARGIN
     if max(g0k, g1k) + reach < 0.0:
         return -1.0, 0.0

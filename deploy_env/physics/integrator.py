@@ -374,16 +374,11 @@ def advance(x, mode, met, t, t_end, P, W, dt, sched, cache=None):
                 tk, wk = locate_crossing(
                     k, x, t, h, g0[k], g1[k], P, W, mode, rigid, sched, False, k1, xn, work, yk
                 )
-            elif (
-                g0[k] < 0.0
-                and k < EV_LEAVE_STOP
-                and turns_back(
-                    k,
-                    mode[angle_event_wing(k)],
-                    x[STATE.U + SPEED.U9 + angle_event_wing(k)],
-                    xn[STATE.U + SPEED.U9 + angle_event_wing(k)],
-                )
-            ):
+            elif g0[k] < 0.0 and k < EV_LEAVE_STOP:
+                wing = angle_event_wing(k)
+                iu = STATE.U + SPEED.U9 + wing
+                if not turns_back(k, mode[wing], x[iu], xn[iu]):
+                    continue  # (its location would find none: skip the call)
                 tk, wk = hidden_angle_crossing(
                     k, x, xn, work, t, h, g0[k], P, W, mode, rigid, sched, k1, yk
                 )
