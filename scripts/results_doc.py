@@ -512,7 +512,7 @@ def page() -> str:
                 "",
                 "### The benchmark",
                 "",
-                f"`python -m agents.benchmark {' '.join(_quote(a) for a in meta['argv'][1:])}` "
+                f"`python -m agents.benchmark {benchmark_command(meta['argv'], TEST_SETS[variant])}` "
                 f"({meta['elapsed_s'] / 60:.1f} min on {meta['workers']} "
                 f"worker{'s' if meta['workers'] != 1 else ''}; "
                 f"{meta['unit_seconds'] / 3600:.2f} h in the test set's units, the validation sweep of "
@@ -640,6 +640,16 @@ def tuning_section() -> list[str]:
 
 def _quote(arg: str) -> str:
     return f'"{arg}"' if any(c in arg for c in "*?[ ") else arg
+
+
+def benchmark_command(argv: list[str], test_set: str) -> str:
+    """The arguments of the benchmark run that wrote ``test_set``'s document, its ``--json``
+    given as the committed file (a run may have written elsewhere first, then been copied)."""
+    args = list(argv[1:])
+    for i, a in enumerate(args[:-1]):
+        if a == "--json":
+            args[i + 1] = f"results/benchmark/{test_set}.json.gz"
+    return " ".join(_quote(a) for a in args)
 
 
 def readme_text() -> str:
