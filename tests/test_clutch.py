@@ -29,14 +29,21 @@ from deploy_env.physics.constraints import (
     TRANS_SLIP_NEG,
     TRANS_SLIP_POS,
     TRANS_STICK,
+    accelerations,
     stop_release_acceleration,
     transmission_torque,
 )
 from deploy_env.physics.dynamics import energy, mass_matrix_and_forces, momentum
-from deploy_env.physics.events import EV_LOCK, EV_STOP
-from deploy_env.physics.integrator import METRIC, apply_event, new_metrics, set_transmission
+from deploy_env.physics.events import EV_LEAVE_STOP, EV_LOCK, EV_STOP
+from deploy_env.physics.integrator import (
+    METRIC,
+    apply_event,
+    new_metrics,
+    resolve_contacts,
+    set_transmission,
+)
 from deploy_env.physics.params import AircraftParams
-from deploy_env.physics.simulate import Schedule, simulate
+from deploy_env.physics.simulate import Schedule, initial_state, simulate
 from deploy_env.physics.state import NU, NX, SPEED, STATE
 from deploy_env.wind.field import wind_vector
 
@@ -302,6 +309,85 @@ def test_clutch_holds_a_wing_against_a_locked_partner_up_to_its_capacity():
     # a weaker clutch lets it go: C opens, slipping
     p2 = p.replace(transmission_torque_capacity=0.5)
     assert stop_release_acceleration(x, 0.0, p2.pack(), ZERO_WIND, mode, True, 1) > 0.0
+
+
+def _both_on_stops_in_sidewind(sidewind=22.0):
+    """Launch state, both wings on their stops with the clutch sticking, in a sidewind that
+    pulls B out and presses C in (the default clutch: T_s = 2 N m, T_k = 1.6 N m)."""
+    p = AircraftParams()
+    return p, p.pack(), initial_state(p), wind_vector((0.0, sidewind, 0.0))
+
+
+def test_clutch_holds_a_wing_against_its_partner_on_its_stop_up_to_its_capacity():
+    """Both wings on their stops, sticking, a 22 m/s sidewind: freed together, the pair would
+    take abs(T) > T_s and slip, C pressed into its stop; so C stays on it and B is a wing held
+    against a partner on its stop (docs/MODEL.md, "Locks and stops"): B's release function is
+    abs(T) - T_s of the torque that holds B alone, < 0, and the contacts stay as they are.  The
+    function used to be B's u' in the slipping trial (> 0), which resolve_contacts undid: the
+    release was never seen again once the holding torque reached T_s."""
+    p, P, x, W = _both_on_stops_in_sidewind()
+    cap = p.transmission_torque_capacity
+    mode = np.array([STOP, STOP, TRANS_STICK], np.int64)
+    together = np.array([FREE, FREE, TRANS_STICK], np.int64)
+    t_together = transmission_torque(x, 0.0, P, W, together, True)
+    assert abs(t_together) > cap
+    slipping = together.copy()
+    slipping[2] = TRANS_SLIP_NEG if t_together > 0.0 else TRANS_SLIP_POS
+    udot = np.empty(NU)
+    accelerations(x, 0.0, P, W, slipping, True, udot)
+    assert udot[SPEED.U9] > 0.0 > udot[SPEED.U9 + 1]  # B would open, C is pressed in
+    hold = transmission_torque(x, 0.0, P, W, np.array([FREE, STOP, TRANS_STICK]), True)
+    assert hold < 0.0 and abs(hold) < cap  # the sense that opens B, below the capacity
+    g = stop_release_acceleration(x, 0.0, P, W, mode, True, 0)
+    assert g == pytest.approx(abs(hold) - cap, rel=1e-12)
+    resolved = mode.copy()
+    resolve_contacts(x.copy(), 0.0, P, W, resolved, True, new_metrics())
+    assert list(resolved) == list(mode)
+    # a clutch weaker than the holding torque lets B go: C stays, the clutch slips
+    weak = p.replace(transmission_torque_capacity=0.9 * abs(hold))
+    g_weak = stop_release_acceleration(x, 0.0, weak.pack(), W, mode, True, 0)
+    assert g_weak > 0.0
+    xe, released = x.copy(), mode.copy()
+    apply_event(EV_LEAVE_STOP, xe, 0.0, weak.pack(), W, released, True, new_metrics())
+    assert released[0] == FREE and released[1] == STOP
+    assert released[2] in (TRANS_SLIP_NEG, TRANS_SLIP_POS)
+    accelerations(xe, 0.0, weak.pack(), W, released, True, udot)
+    assert udot[SPEED.U9] == pytest.approx(g_weak, rel=1e-12) and udot[SPEED.U9] > 0.0
+
+
+def test_no_wing_stays_on_its_stop_that_the_contact_law_lets_go():
+    """After every control step of gusty deployments with the transmission engaged throughout,
+    no wing on its stop has a release function >= 0: the mode is the one the events and
+    resolve_contacts agree on.  Among them a gust that holds both wings at first (a 17 m/s
+    sidewind): the release function of B used to stay > 0 for 0.35 s while B stayed on its stop."""
+    import gymnasium as gym
+
+    import deploy_env  # noqa: F401  (registers the environments)
+
+    env = gym.make("deploy_env/WingDeployGusty-v2")
+    batch = env.unwrapped._batch
+    held = {
+        "wind": [-4.734823633273992, 17.16874158578966, 0.0],
+        "gust": {
+            "peak": [-3.7186909916729616, 0.2240629631099142, 0.0],
+            "start": 17.655,
+            "half_length": 19.828,
+        },
+    }
+    worst, stopped = -math.inf, 0
+    for seed, options in [(2160000813, held)] + [(s, None) for s in range(12)]:
+        env.reset(seed=seed, options=options)
+        done = False
+        while not done:
+            _, _, terminated, truncated, _ = env.step(1)
+            done = terminated or truncated
+            x, t, P, W, mode = batch.X[0], batch.T[0], batch.P[0], batch.W[0], batch.MODE[0]
+            for wing in range(2):
+                if mode[wing] == STOP:
+                    stopped += 1
+                    worst = max(worst, stop_release_acceleration(x, t, P, W, mode, True, wing))
+    assert stopped > 100  # the check saw wings on their stops
+    assert worst < 0.0
 
 
 # ----------------------------------------------------------------------------- accuracy

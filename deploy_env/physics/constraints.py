@@ -325,22 +325,37 @@ def stop_release_acceleration(x, t, P, W, mode, rigid, wing, cache=None):
     abs(T) >= T_s (then u' is the slipping one).  While it holds the wing at rest against a
     partner that is itself held (locked, or on its stop), u' = 0; the function is then
     abs(T) - T_s < 0 if slipping would open the wing (so that its crossing is the release),
-    -1 otherwise."""
+    -1 otherwise.  A partner on its stop let go with the wing (the clutch sticking) stays on
+    it if the trial's clutch slips and the partner's own u' is < 0 (pressed into its stop):
+    :func:`resolve_contacts` would seat it again and the clutch stick, so the wing is then a
+    wing held against a partner on its stop (docs/MODEL.md, "Locks and stops")."""
     if cache is None:
         cache = new_cache()
     trial = mode.copy()
     trial[wing] = FREE
-    if mode[MODE_ENGAGED] == TRANS_STICK and trial[1 - wing] == STOP:
-        trial[1 - wing] = FREE
+    partner = 1 - wing
+    with_partner = mode[MODE_ENGAGED] == TRANS_STICK and trial[partner] == STOP
+    if with_partner:
+        trial[partner] = FREE
     cap = P[PARAM.TRANS_CAP]
+    udot = np.empty(NU)
     if trial[MODE_ENGAGED] == TRANS_STICK and cap < math.inf:
         torque = transmission_torque(x, t, P, W, trial, rigid, cache)
         if abs(torque) >= cap:
             trial[MODE_ENGAGED] = TRANS_SLIP_NEG if torque > 0.0 else TRANS_SLIP_POS
-        elif trial[1 - wing] != FREE:
+            if with_partner:
+                accelerations(x, t, P, W, trial, rigid, udot, cache)
+                if udot[SPEED.U9 + partner] >= 0.0:
+                    return udot[SPEED.U9 + wing]
+                # the partner is pressed into its stop: it stays there, the clutch sticks
+                trial[partner] = STOP
+                trial[MODE_ENGAGED] = TRANS_STICK
+                torque = transmission_torque(x, t, P, W, trial, rigid, cache)
+                if abs(torque) >= cap:
+                    trial[MODE_ENGAGED] = TRANS_SLIP_NEG if torque > 0.0 else TRANS_SLIP_POS
+        if trial[MODE_ENGAGED] == TRANS_STICK and trial[partner] != FREE:
             # slipping would give the wing the rate sign -sgn(T) (B) or sgn(T) (C)
             opens = torque < 0.0 if wing == 0 else torque > 0.0
             return abs(torque) - cap if opens else -1.0
-    udot = np.empty(NU)
     accelerations(x, t, P, W, trial, rigid, udot, cache)
     return udot[SPEED.U9 + wing]
