@@ -470,6 +470,33 @@ def readme_block() -> str:
     return "\n".join(lines)
 
 
+def machine_lines() -> list[str]:
+    """The machines the committed files were made on, as their own records give them: each
+    training run's ``config.json`` (``versions``) and each benchmark's ``meta``."""
+    runs: dict[tuple, int] = {}
+    for cfg in sorted((RESULTS / "runs").glob("*/*/seed*/config.json")):
+        v = json.loads(cfg.read_text()).get("versions", {})
+        key = (v.get("cpus"), v.get("platform"), v.get("python"), v.get("torch"))
+        runs[key] = runs.get(key, 0) + 1
+    benches: dict[tuple, int] = {}
+    for test_set in TEST_SETS.values():
+        doc = benchmark(test_set)
+        if doc is not None:
+            m = doc["meta"]
+            key = (m.get("cpus"), m["versions"].get("python"), m["versions"].get("torch"))
+            benches[key] = benches.get(key, 0) + 1
+    if not runs and not benches:
+        return []
+    parts = [
+        f"{n} training runs on {c} CPUs, {plat}, Python {py}, torch {tv}"
+        for (c, plat, py, tv), n in runs.items()
+    ] + [
+        f"{n} benchmark{'s' if n != 1 else ''} on {c} CPUs, Python {py}, torch {tv}"
+        for (c, py, tv), n in benches.items()
+    ]
+    return ["Machine, from the files' own records: " + "; ".join(parts) + ".", ""]
+
+
 def page() -> str:
     out = [
         "# Results",
@@ -488,6 +515,7 @@ def page() -> str:
         "Torch's CPU kernels differ across processors, so the same command trains a different "
         "policy on another machine; compare distributions over seeds, not single runs.",
         "",
+        *machine_lines(),
         *tuning_section(),
     ]
     for variant, env_id, test_set in SECTIONS:
