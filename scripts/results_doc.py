@@ -98,6 +98,12 @@ def runs(variant: str, algo: str = "ppo") -> list[dict]:
     return out
 
 
+def cpu_undercounted(run: dict) -> bool:
+    """A resumed run whose record holds no training CPU of the processes before the resume
+    (``resumed_cpu_seconds`` absent or 0): its CPU time counts only the processes after it."""
+    return bool(run["config"].get("resumed")) and not run["results"].get("resumed_cpu_seconds")
+
+
 def copy_runs(sweep: Path) -> int:
     """results/runs/<variant>/<algo>/seed<k>/{config,results}.json from a sweep directory."""
     n = 0
@@ -331,6 +337,13 @@ def runs_table(variant: str, algo: str = "ppo") -> list[str]:
         )
     cpu = sum(r["results"]["total_cpu_seconds"] for r in rr)
     lines += ["", f"{len(rr)} runs, {cpu / 3600:.2f} CPU-hours in all."]
+    short = [str(r["seed"]) for r in rr if cpu_undercounted(r)]
+    if short:
+        lines[-1] += (
+            f" Seed{'s' if len(short) > 1 else ''} {', '.join(short)} resumed from a checkpoint "
+            "whose record did not carry the training CPU before it: "
+            f"{'their' if len(short) > 1 else 'its'} CPU seconds, and the total, are lower bounds."
+        )
     return lines
 
 

@@ -113,3 +113,23 @@ def test_the_readme_keeps_ppo_and_the_best_other_algorithm():
         policies[0]["label"],
         policies[1]["label"],
     ]
+
+
+def test_a_resumed_run_without_its_earlier_cpu_is_marked_a_lower_bound():
+    doc = _results_doc()
+
+    def run(resumed, carried):
+        results = {} if carried is None else {"resumed_cpu_seconds": carried}
+        return {"config": {"resumed": resumed}, "results": results}
+
+    assert not doc.cpu_undercounted(run(None, None))  # never resumed
+    assert not doc.cpu_undercounted(run(["2026-12-24T05:50:02"], 169.2))  # carried over
+    assert doc.cpu_undercounted(run(["2026-12-24T05:50:02"], 0.0))
+    assert doc.cpu_undercounted(run(["2026-12-24T03:44:27"], None))  # records before the carry
+    groups = {
+        d.parent.relative_to(doc.RESULTS / "runs").parts
+        for d in (doc.RESULTS / "runs").glob("*/*/seed*")
+    }
+    flagged = [g for g in groups if any(doc.cpu_undercounted(r) for r in doc.runs(g[0], g[1]))]
+    page = (ROOT / "docs" / "results.md").read_text()
+    assert page.count("are lower bounds") == len(flagged)
