@@ -34,6 +34,7 @@ REFS = {  # the versions compared with, as the tables name them
     "bb31196": "the full model before the speed work",
     "459c813": "the event location before the slopes",
     "235d531": "the step kernel before the reference-counting cut",
+    "c153936": "the stop release before the held-partner rule",
 }
 TARGETS_AGAINST = (
     "b0f80f7"  # the speed targets are stated against the version before the full model
