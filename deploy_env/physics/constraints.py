@@ -51,6 +51,16 @@ def transmission_slip_sign(engaged):
     return 0.0
 
 
+@njit(cache=True, inline="always")
+def clutch_under_torque(torque, cap):
+    """The transmission state of an engaged clutch of capacity T_s = ``cap`` that has to pass
+    the torque T (on hinge 9, the multiplier of u10 - u9 = 0): TRANS_STICK while abs(T) < T_s,
+    else slipping against it, sgn(u9 - u10) = -sgn(T)."""
+    if abs(torque) < cap:
+        return TRANS_STICK
+    return TRANS_SLIP_NEG if torque > 0.0 else TRANS_SLIP_POS
+
+
 @njit(cache=True)
 def slip_sign(mode):
     """sgn(u9 - u10) of a slipping clutch, 0.0 when not slipping."""
@@ -341,8 +351,8 @@ def stop_release_acceleration(x, t, P, W, mode, rigid, wing, cache=None):
     udot = np.empty(NU)
     if trial[MODE_ENGAGED] == TRANS_STICK and cap < math.inf:
         torque = transmission_torque(x, t, P, W, trial, rigid, cache)
-        if abs(torque) >= cap:
-            trial[MODE_ENGAGED] = TRANS_SLIP_NEG if torque > 0.0 else TRANS_SLIP_POS
+        trial[MODE_ENGAGED] = clutch_under_torque(torque, cap)
+        if trial[MODE_ENGAGED] != TRANS_STICK:
             if with_partner:
                 accelerations(x, t, P, W, trial, rigid, udot, cache)
                 if udot[SPEED.U9 + partner] >= 0.0:
@@ -351,8 +361,7 @@ def stop_release_acceleration(x, t, P, W, mode, rigid, wing, cache=None):
                 trial[partner] = STOP
                 trial[MODE_ENGAGED] = TRANS_STICK
                 torque = transmission_torque(x, t, P, W, trial, rigid, cache)
-                if abs(torque) >= cap:
-                    trial[MODE_ENGAGED] = TRANS_SLIP_NEG if torque > 0.0 else TRANS_SLIP_POS
+                trial[MODE_ENGAGED] = clutch_under_torque(torque, cap)
         if trial[MODE_ENGAGED] == TRANS_STICK and trial[partner] != FREE:
             # slipping would give the wing the rate sign -sgn(T) (B) or sgn(T) (C)
             opens = torque < 0.0 if wing == 0 else torque > 0.0

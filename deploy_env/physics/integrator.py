@@ -37,6 +37,7 @@ from deploy_env.physics.constraints import (
     TRANS_SLIP_POS,
     TRANS_STICK,
     accelerations,
+    clutch_under_torque,
     constrained_solve,
     impose,
     impose_seating,
@@ -177,12 +178,13 @@ def _resolve_clutch(x, t, P, W, mode, rigid, met, cache):
     if tr == TRANS_STICK:
         if not free_any:
             return False
-        torque = transmission_torque(x, t, P, W, mode, rigid, cache)
-        if abs(torque) >= cap:
-            mode[MODE_ENGAGED] = TRANS_SLIP_NEG if torque > 0.0 else TRANS_SLIP_POS
-            _count_switch(t, tr, mode[MODE_ENGAGED], met)
-            return True
-        return False
+        mode[MODE_ENGAGED] = clutch_under_torque(
+            transmission_torque(x, t, P, W, mode, rigid, cache), cap
+        )
+        if mode[MODE_ENGAGED] == tr:
+            return False
+        _count_switch(t, tr, mode[MODE_ENGAGED], met)
+        return True
     s = slip_sign(mode)
     if free_any and s * rel > 0.0:
         return False
@@ -192,9 +194,9 @@ def _resolve_clutch(x, t, P, W, mode, rigid, met, cache):
         impose(x, t, P, W, mode, rigid, J, cache)
         met[METRIC.TRANS_IMPULSE] += abs(J[SPEED.U9]) if mode[0] == FREE else abs(J[SPEED.U9 + 1])
     if free_any:
-        torque = transmission_torque(x, t, P, W, mode, rigid, cache)
-        if abs(torque) >= cap:
-            mode[MODE_ENGAGED] = TRANS_SLIP_NEG if torque > 0.0 else TRANS_SLIP_POS
+        mode[MODE_ENGAGED] = clutch_under_torque(
+            transmission_torque(x, t, P, W, mode, rigid, cache), cap
+        )
     if mode[MODE_ENGAGED] == tr:
         return False
     _count_switch(t, tr, mode[MODE_ENGAGED], met)
