@@ -7,7 +7,9 @@ wrapping those three methods for the duration (a measurement of this process onl
 changed on disk beyond what train.py itself writes).  Prints and writes (``--profile-out``,
 default ``results/profile_training.json``) the wall time, the time in the environment, its
 share (of the training phase, the validations included, and of the whole run), and the
-training steps/s.
+training steps/s.  The kernels are compiled (or loaded from numba's cache) before the timing
+starts, so that a checkout with a cold cache does not count its compilation as the
+environment's time.
 
     python scripts/profile_training.py --profile-out results/profile_training.json [train.py arguments]
 """
@@ -23,6 +25,27 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def warm_up() -> float:
+    """Compile the environment's kernels (or load them from numba's cache) before anything is
+    timed; returns the seconds it took.  In a checkout whose cache is cold the first reset and
+    step compile them (tens of seconds), which is not the environment's running time; every
+    variant and observation set runs the same compiled kernels."""
+    import gymnasium as gym
+    import numpy as np
+
+    import deploy_env  # noqa: F401  (registers the environments)
+
+    t0 = time.perf_counter()
+    venv = gym.make_vec(
+        "deploy_env/WingDeploy-v2", num_envs=2, vectorization_mode="vector_entry_point"
+    )
+    venv.reset(seed=0)
+    for _ in range(3):
+        venv.step(np.ones(2, dtype=np.int64))
+    venv.close()
+    return time.perf_counter() - t0
+
+
 def main(argv: list[str]) -> int:
     out = ROOT / "results" / "profile_training.json"
     if argv[:1] == ["--profile-out"]:
@@ -31,6 +54,7 @@ def main(argv: list[str]) -> int:
     from deploy_env.files import atomic_write, check_output_path
 
     check_output_path(out, "--profile-out")
+    warm_s = warm_up()
     spent = {"step": [0, 0.0], "reset_one": [0, 0.0], "observe": [0, 0.0]}
     originals = {name: getattr(DeploymentBatch, name) for name in spent}
 
@@ -83,6 +107,7 @@ def main(argv: list[str]) -> int:
         "env_in_training_s": env_train,
         "env_share_of_training": env_train / train_s,
         "env_calls": {k: {"calls": c, "seconds": t} for k, (c, t) in spent.items()},
+        "warm_up_s": warm_s,
         "loadavg_end": list(os.getloadavg()),
     }
     print(

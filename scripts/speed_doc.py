@@ -166,17 +166,24 @@ def training_section() -> list[str]:
         "",
         "`python scripts/profile_training.py --profile-out results/speed/profile_training_now.json "
         "--out RUN --no-final-eval --quiet --no-progress-bar` (`train.py`'s defaults otherwise: "
-        "PPO, 1.2M steps, 32 sub-environments, one torch thread); the two versions ran at the same "
-        "time, one core each. The environment's time is every call into `DeploymentBatch.step`, "
-        "`reset_one` and `observe` (the training VecEnv and the validations during training).",
+        "PPO, 1.2M steps, 32 sub-environments, one torch thread; the other version: the same script "
+        "with its checkout first on `PYTHONPATH`); the two versions ran at the same time, one "
+        "core each (load average at the end "
+        + " and ".join(f"{d['loadavg_end'][0]:.2f}" for _, d in rows)
+        + "). The environment's time is every call into `DeploymentBatch.step`, "
+        "`reset_one` and `observe` (the training VecEnv and the validations during training), "
+        "after the compiled kernels were loaded.",
         "",
-        "| version | training (s) | steps/s | in the environment (s) | share of training |",
-        "|---|---:|---:|---:|---:|",
+        "| version | training (s) | steps/s | in the environment (s) | of it steps / resets (s) "
+        "| share of training |",
+        "|---|---:|---:|---:|---:|---:|",
     ]
     for n, d in rows:
+        calls = d["env_calls"]
         lines.append(
             f"| {names[n]} | {d['train_s']:.0f} | {d['train_steps_per_s']:,.0f} | "
-            f"{d['env_in_training_s']:.0f} | {100 * d['env_share_of_training']:.1f} % |"
+            f"{d['env_in_training_s']:.1f} | {calls['step']['seconds']:.1f} / "
+            f"{calls['reset_one']['seconds']:.1f} | {100 * d['env_share_of_training']:.1f} % |"
         )
     return lines + [""]
 

@@ -1,0 +1,57 @@
+"""scripts/profile_training.py: the environment's share of a (tiny) training run."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+
+from deploy_env.envs.batch import DeploymentBatch
+
+ROOT = Path(__file__).resolve().parents[1]
+TINY = [
+    "--timesteps",
+    "512",
+    "--n-envs",
+    "4",
+    "--no-final-eval",
+    "--no-progress-bar",
+    "--quiet",
+    "--val-episodes",
+    "4",
+    "--eval-freq",
+    "256",
+    "--hyperparams",
+    "n_steps:128",
+    "batch_size:256",
+    "n_epochs:1",
+]
+
+
+def _script():
+    path = ROOT / "scripts" / "profile_training.py"
+    spec = importlib.util.spec_from_file_location("profile_training", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.slow
+def test_profile_counts_the_environment_calls_of_training_and_validation(tmp_path):
+    originals = {n: getattr(DeploymentBatch, n) for n in ("step", "reset_one", "observe")}
+    out = tmp_path / "profile.json"
+    assert _script().main(["--profile-out", str(out), "--out", str(tmp_path / "run"), *TINY]) == 0
+    doc = json.loads(out.read_text())
+    # 512 steps of 4 envs: 128 training steps, plus the validations' steps of their own batch
+    calls = doc["env_calls"]
+    assert doc["timesteps"] == 512
+    assert calls["step"]["calls"] > 128
+    assert calls["reset_one"]["calls"] >= 4 + 4  # the training envs and the validation scenarios
+    assert 0.0 < doc["env_in_training_s"] < doc["train_s"] <= doc["wall_s"]
+    assert doc["env_share_of_training"] == pytest.approx(doc["env_in_training_s"] / doc["train_s"])
+    # the kernels were loaded before the timing: not counted as the environment's time
+    assert doc["warm_up_s"] > 0.0
+    # the timing wrappers are gone once the run is over
+    assert {n: getattr(DeploymentBatch, n) for n in originals} == originals
