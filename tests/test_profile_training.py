@@ -7,27 +7,13 @@ import json
 from pathlib import Path
 
 import pytest
+from test_train import FAST
 
 from deploy_env.envs.batch import DeploymentBatch
 
 ROOT = Path(__file__).resolve().parents[1]
-TINY = [
-    "--timesteps",
-    "512",
-    "--n-envs",
-    "4",
-    "--no-final-eval",
-    "--no-progress-bar",
-    "--quiet",
-    "--val-episodes",
-    "4",
-    "--eval-freq",
-    "256",
-    "--hyperparams",
-    "n_steps:128",
-    "batch_size:256",
-    "n_epochs:1",
-]
+# train.py's tiny runs (4 envs x 128 steps), 512 steps with validations every 256
+TINY = ["--timesteps", "512", "--eval-freq", "256", *FAST]
 
 
 def _script():

@@ -178,22 +178,18 @@ def _resolve_clutch(x, t, P, W, mode, rigid, met, cache):
     if tr == TRANS_STICK:
         if not free_any:
             return False
-        mode[MODE_ENGAGED] = clutch_under_torque(
-            transmission_torque(x, t, P, W, mode, rigid, cache), cap
-        )
-        if mode[MODE_ENGAGED] == tr:
+    else:
+        s = slip_sign(mode)
+        if free_any and s * rel > 0.0:
             return False
-        _count_switch(t, tr, mode[MODE_ENGAGED], met)
-        return True
-    s = slip_sign(mode)
-    if free_any and s * rel > 0.0:
-        return False
-    mode[MODE_ENGAGED] = TRANS_STICK
-    if rel != 0.0:
-        J = np.empty(NU)
-        impose(x, t, P, W, mode, rigid, J, cache)
-        met[METRIC.TRANS_IMPULSE] += abs(J[SPEED.U9]) if mode[0] == FREE else abs(J[SPEED.U9 + 1])
-    if free_any:
+        mode[MODE_ENGAGED] = TRANS_STICK
+        if rel != 0.0:
+            J = np.empty(NU)
+            impose(x, t, P, W, mode, rigid, J, cache)
+            met[METRIC.TRANS_IMPULSE] += (
+                abs(J[SPEED.U9]) if mode[0] == FREE else abs(J[SPEED.U9 + 1])
+            )
+    if free_any:  # sticking now: it slips if it would have to pass abs(T) >= T_s
         mode[MODE_ENGAGED] = clutch_under_torque(
             transmission_torque(x, t, P, W, mode, rigid, cache), cap
         )
