@@ -35,6 +35,7 @@ REFS = {  # the versions compared with, as the tables name them
     "459c813": "the event location before the slopes",
     "235d531": "the step kernel before the reference-counting cut",
     "c153936": "the stop release before the held-partner rule",
+    "2cbc2c3": "the clutch's slip rule before it was written once",
 }
 TARGETS_AGAINST = (
     "b0f80f7"  # the speed targets are stated against the version before the full model
