@@ -348,23 +348,23 @@ def stop_release_acceleration(x, t, P, W, mode, rigid, wing, cache=None):
     if with_partner:
         trial[partner] = FREE
     cap = P[PARAM.TRANS_CAP]
-    udot = np.empty(NU)
     if trial[MODE_ENGAGED] == TRANS_STICK and cap < math.inf:
         torque = transmission_torque(x, t, P, W, trial, rigid, cache)
         trial[MODE_ENGAGED] = clutch_under_torque(torque, cap)
-        if trial[MODE_ENGAGED] != TRANS_STICK:
-            if with_partner:
-                accelerations(x, t, P, W, trial, rigid, udot, cache)
-                if udot[SPEED.U9 + partner] >= 0.0:
-                    return udot[SPEED.U9 + wing]
-                # the partner is pressed into its stop: it stays there, the clutch sticks
-                trial[partner] = STOP
-                trial[MODE_ENGAGED] = TRANS_STICK
-                torque = transmission_torque(x, t, P, W, trial, rigid, cache)
-                trial[MODE_ENGAGED] = clutch_under_torque(torque, cap)
+        if trial[MODE_ENGAGED] != TRANS_STICK and with_partner:
+            udot = np.empty(NU)
+            accelerations(x, t, P, W, trial, rigid, udot, cache)
+            if udot[SPEED.U9 + partner] >= 0.0:
+                return udot[SPEED.U9 + wing]
+            # the partner is pressed into its stop: it stays there, the clutch sticks
+            trial[partner] = STOP
+            trial[MODE_ENGAGED] = TRANS_STICK
+            torque = transmission_torque(x, t, P, W, trial, rigid, cache)
+            trial[MODE_ENGAGED] = clutch_under_torque(torque, cap)
         if trial[MODE_ENGAGED] == TRANS_STICK and trial[partner] != FREE:
             # slipping would give the wing the rate sign -sgn(T) (B) or sgn(T) (C)
             opens = torque < 0.0 if wing == 0 else torque > 0.0
             return abs(torque) - cap if opens else -1.0
+    udot = np.empty(NU)
     accelerations(x, t, P, W, trial, rigid, udot, cache)
     return udot[SPEED.U9 + wing]
