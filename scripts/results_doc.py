@@ -486,11 +486,13 @@ def readme_block() -> str:
 def machine_lines() -> list[str]:
     """The machines the committed files were made on, as their own records give them: each
     training run's ``config.json`` (``versions``) and each benchmark's ``meta``."""
-    runs: dict[tuple, int] = {}
-    for cfg in sorted((RESULTS / "runs").glob("*/*/seed*/config.json")):
-        v = json.loads(cfg.read_text()).get("versions", {})
-        key = (v.get("cpus"), v.get("platform"), v.get("python"), v.get("torch"))
-        runs[key] = runs.get(key, 0) + 1
+    machines: dict[tuple, int] = {}
+    for variant in sorted(ENV_IDS):
+        for algo in sorted(algos(variant)):
+            for run in runs(variant, algo):
+                v = run["config"].get("versions", {})
+                key = (v.get("cpus"), v.get("platform"), v.get("python"), v.get("torch"))
+                machines[key] = machines.get(key, 0) + 1
     benches: dict[tuple, int] = {}
     for test_set in TEST_SETS.values():
         doc = benchmark(test_set)
@@ -498,11 +500,11 @@ def machine_lines() -> list[str]:
             m = doc["meta"]
             key = (m.get("cpus"), m["versions"].get("python"), m["versions"].get("torch"))
             benches[key] = benches.get(key, 0) + 1
-    if not runs and not benches:
+    if not machines and not benches:
         return []
     parts = [
         f"{n} training runs on {c} CPUs, {plat}, Python {py}, torch {tv}"
-        for (c, plat, py, tv), n in runs.items()
+        for (c, plat, py, tv), n in machines.items()
     ] + [
         f"{n} benchmark{'s' if n != 1 else ''} on {c} CPUs, Python {py}, torch {tv}"
         for (c, py, tv), n in benches.items()
