@@ -9,7 +9,9 @@ default ``results/profile_training.json``) the wall time, the time in the enviro
 share (of the training phase, the validations included, and of the whole run), and the
 training steps/s.  The kernels are compiled (or loaded from numba's cache) before the timing
 starts, so that a checkout with a cold cache does not count its compilation as the
-environment's time.
+environment's time.  Before anything runs, train.py's arguments are checked as train.py checks
+them, and ``--profile-out`` must be a writable file path outside the run directory (``--out``),
+every file of which is train.py's; a refusal is one line on stderr (exit status 2).
 
     python scripts/profile_training.py --profile-out results/profile_training.json [train.py arguments]
 """
@@ -23,6 +25,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+PROG = "scripts/profile_training.py"
 
 
 def warm_up() -> float:
@@ -47,13 +50,29 @@ def warm_up() -> float:
 
 
 def main(argv: list[str]) -> int:
+    from deploy_env.cli import fail
+    from deploy_env.envs.batch import DeploymentBatch
+    from deploy_env.files import OutputPathError, atomic_write, check_output_path
+
     out = ROOT / "results" / "profile_training.json"
     if argv[:1] == ["--profile-out"]:
+        if len(argv) < 2:
+            raise fail(PROG, "--profile-out needs a file path")
         out, argv = Path(argv[1]), argv[2:]
-    from deploy_env.envs.batch import DeploymentBatch
-    from deploy_env.files import atomic_write, check_output_path
+    import agents.training.cli as training_cli
 
-    check_output_path(out, "--profile-out")
+    run_dir = training_cli.resolve_args(argv)[0].out  # train.py's refusals, as train.py's
+    try:
+        check_output_path(out, "--profile-out")
+    except OutputPathError as e:
+        raise fail(PROG, str(e)) from None
+    run_real, out_real = Path(os.path.realpath(run_dir)), Path(os.path.realpath(out))
+    if out_real == run_real or run_real in out_real.parents:
+        raise fail(
+            PROG,
+            f"--profile-out {out}: lies inside the run directory --out {run_dir}, whose files "
+            "are train.py's; give a path outside it",
+        )
     warm_s = warm_up()
     spent = {"step": [0, 0.0], "reset_one": [0, 0.0], "observe": [0, 0.0]}
     originals = {name: getattr(DeploymentBatch, name) for name in spent}
@@ -74,8 +93,6 @@ def main(argv: list[str]) -> int:
 
     for name in spent:
         setattr(DeploymentBatch, name, timed(name))
-    import agents.training.cli as training_cli
-
     comparison = training_cli.final_comparison
     at_comparison = []  # the environment's time when the final comparison starts
 

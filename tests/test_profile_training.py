@@ -41,3 +41,34 @@ def test_profile_counts_the_environment_calls_of_training_and_validation(tmp_pat
     assert doc["warm_up_s"] > 0.0
     # the timing wrappers are gone once the run is over
     assert {n: getattr(DeploymentBatch, n) for n in originals} == originals
+
+
+@pytest.mark.parametrize(
+    "where, message",
+    [
+        ("run/results.json", "lies inside the run directory --out"),
+        ("run", "lies inside the run directory --out"),
+        ("adir", "is a directory"),
+    ],
+)
+def test_a_profile_output_in_the_run_or_on_a_directory_is_refused_before_anything(
+    tmp_path, capsys, where, message
+):
+    (tmp_path / "adir").mkdir()
+    argv = ["--profile-out", str(tmp_path / where), "--out", str(tmp_path / "run"), *TINY]
+    with pytest.raises(SystemExit) as e:
+        _script().main(argv)
+    assert e.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("scripts/profile_training.py: error: --profile-out") and message in err
+    assert "\n" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["adir"]  # nothing written
+
+
+def test_train_arguments_are_refused_as_train_py_refuses_them(tmp_path, capsys):
+    out = tmp_path / "profile.json"
+    with pytest.raises(SystemExit) as e:
+        _script().main(["--profile-out", str(out), "--timesteps", "0"])
+    assert e.value.code == 2
+    assert "--timesteps must be an integer" in capsys.readouterr().err
+    assert not out.exists()
