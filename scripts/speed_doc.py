@@ -156,6 +156,39 @@ def terms_section() -> list[str]:
     return lines + [""]
 
 
+def step_section() -> list[str]:
+    doc = _load("bench_env_now.json")
+    if doc is None or "profile_single_env" not in doc:
+        return []
+    p = doc["profile_single_env"]
+    m = doc["machine"]
+    single, cart = doc["single_env"]["raw_random"], doc["cartpole"]["raw_random"]
+    lines = [
+        "### The single env's step: compiled and Python",
+        "",
+        f"`python scripts/bench_env.py --seconds {doc['seconds_per_case']:g} --out "
+        "results/speed/bench_env_now.json` (this version alone; "
+        f"{_load_text(m)}): the single env with random actions ran "
+        f"{single['steps_per_s']:,.0f} steps/s and CartPole-v1 {cart['steps_per_s']:,.0f} in the "
+        f"same process (ratio {doc['ratios']['single_random_over_cartpole_raw']:.3f}). Its step "
+        "timed by where the time goes (every call into the batch module's compiled functions "
+        f"timed, resets included; {p['steps']:,} steps):",
+        "",
+        "| part | us per step | share |",
+        "|---|---:|---:|",
+        f"| compiled (the kernel and the resets' compiled parts) | {p['compiled_us_per_step']:.1f} "
+        f"| {100 * p['compiled_fraction']:.0f} % |",
+        f"| Python (the env, the info, the resets' Python side, the timing) | "
+        f"{p['python_us_per_step']:.1f} | {100 * (1 - p['compiled_fraction']):.0f} % |",
+        f"| **step** | **{p['us_per_step']:.1f}** | |",
+        "",
+        f"Were the Python side free, the step would be at most {1 / p['compiled_fraction']:.2f}x "
+        "as fast as it is.",
+        "",
+    ]
+    return lines
+
+
 def training_section() -> list[str]:
     rows = [(n, _load(f"profile_training_{n}.json")) for n in ("now", "bb31196")]
     names = {"now": "this version", "bb31196": REFS["bb31196"]}
@@ -207,6 +240,7 @@ def page() -> str:
     for ref in REFS:
         lines += physics_section(ref)
     lines += terms_section()
+    lines += step_section()
     lines += training_section()
     notes = RESULTS / "notes.md"
     if notes.is_file():
