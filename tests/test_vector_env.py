@@ -439,6 +439,37 @@ def test_bad_actions_name_the_value_and_the_allowed_range(actions, shown):
     assert a[0].tobytes() == b[0].tobytes() and np.array_equal(a[1], b[1])
 
 
+@pytest.mark.parametrize(
+    "actions, bad",
+    [
+        (np.array([1, np.iinfo(np.int64).min, 0]), np.iinfo(np.int64).min),
+        (np.array([np.iinfo(np.int64).max, 0, 1]), np.iinfo(np.int64).max),
+        (np.array([0, 1, 3, 1, 0, 0])[::2], 3),  # a strided int64 view: [0, 3, 0]
+    ],
+)
+def test_int64_actions_out_of_range_are_refused_by_the_fast_check(actions, bad):
+    with pytest.raises(ValueError, match=re.escape(f"got [{bad}]")):
+        vector_env.check_batch_actions(actions, 3)
+
+
+def test_checked_actions_are_a_copy_of_the_callers_array():
+    """What the step uses cannot change under it (SB3's step_async keeps the checked actions
+    until step_wait): the common int64 case is copied like every other one."""
+    for given in (np.array([1, 0, 1]), np.array([1, 7, 0, 7, 1, 7])[::2], [1, 0, 1]):
+        checked = vector_env.check_batch_actions(given, 3)
+        assert checked.dtype == np.int64 and checked.tolist() == [1, 0, 1]
+        assert not np.shares_memory(checked, np.asarray(given))
+
+
+def test_step_info_masks_are_separate_arrays():
+    envs = WingDeployVectorEnv(num_envs=3)
+    _, info = envs.reset(seed=0)
+    masks = [info["_" + key] for key in STEP_KEYS]
+    assert all(m.dtype == np.bool_ and m.shape == (3,) and m.all() for m in masks)
+    masks[0][1] = False  # a user's change to one mask leaves the others as they were
+    assert all(m.all() for m in masks[1:])
+
+
 @pytest.mark.parametrize("actions", [[0, 1, 1], np.array([1, 0, 1], dtype=np.int32), (1, 1, 0)])
 def test_valid_action_containers(actions):
     envs = WingDeployVectorEnv(num_envs=3)

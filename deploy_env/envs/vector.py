@@ -47,6 +47,10 @@ def check_batch_actions(actions, n: int) -> np.ndarray:
         raise ValueError(
             f"actions must have shape ({n},) for {n} environments, got shape {a.shape}"
         )
+    # the common case first, in one reduction: int64 in {0, 1} (a negative one reads as a
+    # huge uint64); anything else takes the checks below, which name what is wrong
+    if a.dtype == np.int64 and a.view(np.uint64).max() <= 1:
+        return a.copy()
     if not (np.issubdtype(a.dtype, np.integer) or a.dtype == np.bool_) or a.dtype == np.bool_:
         raise ValueError(f"actions must be integers in {{0, 1}}, got dtype {a.dtype}")
     if np.any((a < 0) | (a > 1)):
@@ -124,9 +128,10 @@ class BatchRunner:
             roll_deg(b.X),
         )
         infos = dict(zip(STEP_INFO_KEYS, values, strict=True))
-        if masks:
-            for key in list(infos):
-                infos["_" + key] = np.ones(self.n, dtype=bool)
+        if masks:  # one allocation for all of them, a row each
+            rows = np.ones((len(STEP_INFO_KEYS), self.n), dtype=bool)
+            for key, mask in zip(STEP_INFO_KEYS, rows, strict=True):
+                infos["_" + key] = mask
         return infos
 
 
