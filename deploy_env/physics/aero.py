@@ -23,7 +23,7 @@ def normal_coefficient(sa, ca_abs, slope, sin_stall, cn90, blend):
     return (1.0 - sigma) * slope * sa * ca_abs + sigma * post
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def wing_aero(P, wing, v, w, wA, lam, eta, p, CB, wrel, rho, f):
     """Strip-theory wing aerodynamics (cross-flow principle), generalized forces into f."""
     n = int(P[PARAM.NSTRIP])
@@ -119,7 +119,7 @@ def wing_aero(P, wing, v, w, wA, lam, eta, p, CB, wrel, rho, f):
     f[SPEED.U7 + wing] += eta[0] * mh0 + eta[1] * mh1 + eta[2] * mh2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def fuselage_aero(P, v, w, wA, rho, f):
     """Axial and cross-flow drag at A*, tail planes at (x_t, 0, 0), rotational damping."""
     d = P[PARAM.FDIAM]

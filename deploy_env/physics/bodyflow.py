@@ -114,7 +114,7 @@ def crossflow_perturbation_at(
     return dy, dz
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def munk_loads(P, Va0, Va1, Va2, speed, rho, f):
     """Slender-body potential loads of the body (Jorgensen NASA TR R-474), into f.
 

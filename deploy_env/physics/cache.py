@@ -52,7 +52,7 @@ def _same(a, b):
     return a != 0.0 or math.copysign(1.0, a) == math.copysign(1.0, b)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def holds(cache, x, t):
     """True if the cache holds the assembly at (x, t)."""
     if cache[CACHE.VALID] < 0.5 or not _same(cache[CACHE.T], t):
@@ -63,7 +63,7 @@ def holds(cache, x, t):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def assembled(x, t, P, W, cache):
     """(M, f) at (x, t): views into ``cache``, assembled there unless it already holds them.
     The caller must not write into them."""

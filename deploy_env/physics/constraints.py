@@ -61,13 +61,13 @@ def clutch_under_torque(torque, cap):
     return TRANS_SLIP_NEG if torque > 0.0 else TRANS_SLIP_POS
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def slip_sign(mode):
     """sgn(u9 - u10) of a slipping clutch, 0.0 when not slipping."""
     return transmission_slip_sign(mode[MODE_ENGAGED])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def add_clutch_friction(mode, P, f):
     """The slipping clutch's kinetic torque T_k, equal and opposite on the two hinges, against
     the relative rate: F_9 -= T_k s, F_10 += T_k s, s = sgn(u9 - u10) (its reaction on the
@@ -79,7 +79,7 @@ def add_clutch_friction(mode, P, f):
         f[SPEED.U9 + 1] += tk * s
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def hinge_columns(mode, h):
     """Columns of C in the (u9, u10) plane for this mode: h[k] = (c9, c10); returns nh."""
     free_b = mode[0] == FREE
@@ -130,7 +130,7 @@ def _seating_basis(mode, rigid, arrest, C):
     return m
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def constrained_solve(M, rhs, n0, h, nh, out, A, y):
     """out = C (C^T M C)^-1 C^T rhs  (rhs = f for accelerations, = M u- for an impact).
 
@@ -195,11 +195,11 @@ def constrained_solve(M, rhs, n0, h, nh, out, A, y):
 def solve_in_mode(M, f, P, mode, rigid, udot):
     """u' = C (C^T M C)^-1 C^T f in ``mode`` into ``udot``, f with the slipping clutch's
     friction added (f itself is not changed)."""
-    buf = np.empty(NU * NU + 2 * NU + 4)
-    A = buf[0 : NU * NU].reshape((NU, NU))
-    fm = buf[NU * NU : NU * NU + NU]
-    y = buf[NU * NU + NU : NU * NU + 2 * NU]
-    h = buf[NU * NU + 2 * NU :].reshape((2, 2))
+    buf = np.empty((NU + 4, NU))  # one allocation, views by rows (no reshape)
+    A = buf[0:NU]
+    fm = buf[NU]
+    y = buf[NU + 1]
+    h = buf[NU + 2 : NU + 4, 0:2]
     for i in range(NU):
         fm[i] = f[i]
     add_clutch_friction(mode, P, fm)

@@ -45,27 +45,29 @@ def _add_wrench(f, wing, lam, eta, r, arm, F, T):
 @njit(cache=True)
 def mass_matrix_and_forces_into(x, t, P, W, M, f):
     """Fill M (10, 10) and f (10) of M u' = f for the unconstrained 10-DOF system at (x, t)."""
-    buf = np.empty(96)  # one allocation; the small vectors below are views into it
-    C = buf[0:9].reshape((3, 3))
-    wN = buf[9:12]
-    wA = buf[12:15]
-    gA = buf[15:18]
-    wxv = buf[18:21]
-    lam = buf[21:24]
-    p = buf[24:27]
-    CBp = buf[27:36].reshape((3, 3))
-    CB = buf[36:45].reshape((3, 3))
-    eta = buf[45:48]
-    d = buf[48:51]
-    r = buf[51:54]
-    wrel = buf[54:57]
-    a_nl = buf[57:60]
-    al_nl = buf[60:63]
-    t1 = buf[63:66]
-    t2 = buf[66:69]
-    F = buf[69:72]
-    T = buf[72:75]
-    IB = buf[75:84].reshape((3, 3))
+    # one allocation; the small vectors (its rows) and 3 x 3 frames (three rows each) below are
+    # views into it (row views: no reshape, which numba makes a call of)
+    buf = np.empty((28, 3))
+    C = buf[0:3]
+    CBp = buf[3:6]
+    CB = buf[6:9]
+    IB = buf[9:12]
+    wN = buf[12]
+    wA = buf[13]
+    gA = buf[14]
+    wxv = buf[15]
+    lam = buf[16]
+    p = buf[17]
+    eta = buf[18]
+    d = buf[19]
+    r = buf[20]
+    wrel = buf[21]
+    a_nl = buf[22]
+    al_nl = buf[23]
+    t1 = buf[24]
+    t2 = buf[25]
+    F = buf[26]
+    T = buf[27]
     dcm_from_quaternion(x, C)
     v = x[STATE.U : STATE.U + SPEED.W]
     w = x[STATE.U + SPEED.W : STATE.U + SPEED.U7]

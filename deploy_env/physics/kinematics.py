@@ -26,7 +26,7 @@ def _dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def dcm_from_quaternion(x, C):
     """C_NA (A components to N components) from the unit-normalised quaternion x[3:7]."""
     w, a, b, c = x[3], x[4], x[5], x[6]
@@ -63,7 +63,7 @@ def euler_321(x):
     return roll, pitch, yaw
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def wing_frames(P, x, wing, lam, p, CBp, CB, eta):
     """Hinge axis, hinge point, C_AB', C_AB and elastic axis (all in A) of wing 0 (B) or 1 (C).
 

@@ -65,7 +65,7 @@ def wind_vector(mean=(0.0, 0.0, 0.0), gust=None, turbulence=None) -> np.ndarray:
     return w
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def wind_at(W, t, x_north, out):
     """Air velocity in N at time ``t`` (s) and distance ``x_north`` (m) into ``out`` (3,)."""
     out[0] = W[WIND.MEAN]
