@@ -49,15 +49,22 @@ def warm_up() -> float:
     return time.perf_counter() - t0
 
 
+def fail(message: str) -> SystemExit:
+    """Print ``scripts/profile_training.py: error: message`` on stderr; the SystemExit(2) to
+    raise.  Written here, not imported: the script also profiles older checkouts (first on
+    ``PYTHONPATH``), so it uses only what they have too."""
+    print(f"{PROG}: error: {message}", file=sys.stderr)
+    return SystemExit(2)
+
+
 def main(argv: list[str]) -> int:
-    from deploy_env.cli import fail
     from deploy_env.envs.batch import DeploymentBatch
     from deploy_env.files import OutputPathError, atomic_write, check_output_path
 
     out = ROOT / "results" / "profile_training.json"
     if argv[:1] == ["--profile-out"]:
         if len(argv) < 2:
-            raise fail(PROG, "--profile-out needs a file path")
+            raise fail("--profile-out needs a file path")
         out, argv = Path(argv[1]), argv[2:]
     import agents.training.cli as training_cli
 
@@ -65,11 +72,10 @@ def main(argv: list[str]) -> int:
     try:
         check_output_path(out, "--profile-out")
     except OutputPathError as e:
-        raise fail(PROG, str(e)) from None
+        raise fail(str(e)) from None
     run_real, out_real = Path(os.path.realpath(run_dir)), Path(os.path.realpath(out))
     if out_real == run_real or run_real in out_real.parents:
         raise fail(
-            PROG,
             f"--profile-out {out}: lies inside the run directory --out {run_dir}, whose files "
             "are train.py's; give a path outside it",
         )
