@@ -36,6 +36,7 @@ REFS = {  # the versions compared with, as the tables name them
     "235d531": "the step kernel before the reference-counting cut",
     "c153936": "the stop release before the held-partner rule",
     "2cbc2c3": "the clutch's slip rule before it was written once",
+    "a19ae6b": "the step kernel before its small functions were inlined",
 }
 TARGETS_AGAINST = (
     "b0f80f7"  # the speed targets are stated against the version before the full model
