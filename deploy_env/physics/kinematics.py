@@ -26,7 +26,7 @@ def _dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")  # (not inlined: the caller's error model would apply)
 def dcm_from_quaternion(x, C):
     """C_NA (A components to N components) from the unit-normalised quaternion x[3:7]."""
     w, a, b, c = x[3], x[4], x[5], x[6]
