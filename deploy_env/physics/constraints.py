@@ -191,15 +191,19 @@ def constrained_solve(M, rhs, n0, h, nh, out, A, y):
         out[SPEED.U9 + 1] += h[k, 1] * y[n0 + k]
 
 
+@njit(cache=True, inline="always")
+def _solve_scratch():
+    """Scratch of one constrained solve: A (NU x NU), three NU-vectors and h (2 x 2), row views
+    of one allocation (no reshape: numba compiles a reshape into a call)."""
+    buf = np.empty((NU + 5, NU))
+    return buf[0:NU], buf[NU], buf[NU + 1], buf[NU + 2], buf[NU + 3 : NU + 5, 0:2]
+
+
 @njit(cache=True)
 def solve_in_mode(M, f, P, mode, rigid, udot):
     """u' = C (C^T M C)^-1 C^T f in ``mode`` into ``udot``, f with the slipping clutch's
     friction added (f itself is not changed)."""
-    buf = np.empty((NU + 4, NU))  # one allocation, views by rows (no reshape)
-    A = buf[0:NU]
-    fm = buf[NU]
-    y = buf[NU + 1]
-    h = buf[NU + 2 : NU + 4, 0:2]
+    A, fm, y, _, h = _solve_scratch()
     for i in range(NU):
         fm[i] = f[i]
     add_clutch_friction(mode, P, fm)
@@ -282,12 +286,7 @@ def impose(x, t, P, W, mode, rigid, J, cache=None):
     """Project x's speeds onto the allowed set of ``mode`` (plastic impact); J = M (u+ - u-)."""
     if cache is None:
         cache = new_cache()
-    buf = np.empty(NU * NU + 3 * NU + 4)
-    A = buf[0 : NU * NU].reshape((NU, NU))
-    y = buf[NU * NU : NU * NU + NU]
-    Mu = buf[NU * NU + NU : NU * NU + 2 * NU]
-    up = buf[NU * NU + 2 * NU : NU * NU + 3 * NU]
-    h = buf[NU * NU + 3 * NU :].reshape((2, 2))
+    A, y, Mu, up, h = _solve_scratch()
     M, _ = assembled(x, t, P, W, cache)
     nh = hinge_columns(mode, h)
     for i in range(NU):
