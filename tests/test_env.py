@@ -268,6 +268,35 @@ def test_pinned_wind_fixes_the_episode_whatever_the_seed(penv):
     assert not np.array_equal(i1["scenario"]["wind"], i2["scenario"]["wind"])
 
 
+@pytest.mark.parametrize("config", ["default", "elastic", "avionics", "all"])
+def test_step_info_from_the_kernel_row_is_the_batch_step_info(config):
+    """The single env reads its step info from the kernel's output row (with the outcome, in
+    one call): key for key, type for type and bit for bit the batch's ``step_info(0)``, which
+    computes it from the state arrays; its arrays are the info's own."""
+    env = gym.make(ENV_ID, **CONFIGS[config]).unwrapped
+    rng = np.random.default_rng(5)
+    env.reset(seed=11)
+    ended = 0
+    for _ in range(300):
+        *_, terminated, truncated, info = env.step(int(rng.integers(2)))
+        ref = env._batch.step_info(0)
+        assert list(info)[: len(STEP_KEYS)] == list(ref) == list(STEP_KEYS)
+        for key in STEP_KEYS:
+            got, want = info[key], ref[key]
+            assert type(got) is type(want), key
+            if isinstance(want, np.ndarray):
+                assert (got.dtype, got.shape) == (want.dtype, want.shape), key
+                assert got.tobytes() == want.tobytes(), key
+                assert not np.shares_memory(got, env._batch.X), key
+            else:
+                assert got == want, key
+        assert not np.shares_memory(info["hinge_angle"], info["hinge_rate"])
+        if terminated or truncated:
+            ended += 1
+            env.reset()
+    assert ended >= 2
+
+
 def test_reset_info_reports_the_scenario(env):
     _, info = env.reset(seed=0, options={"wind": [1.0, 2.0, 3.0], "launch_speed": 31.0})
     assert tuple(info) == STEP_KEYS + ("scenario",)  # the declared keys, in order

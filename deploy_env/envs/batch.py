@@ -23,6 +23,7 @@ import numpy as np
 from numba import njit, prange
 
 from deploy_env import checks
+from deploy_env.envs.buffers import cube, flat, pack, rows
 from deploy_env.envs.config import (  # noqa: F401  (make_config, validate_options: re-exported)
     RANDOMIZE_DEFAULTS,
     RewardWeights,
@@ -35,6 +36,7 @@ from deploy_env.envs.observation import NOISE_ROWS, noise_std, observe_one
 from deploy_env.envs.reward import FAILURES, NPREV, TASK, reward_and_end, task_constants
 from deploy_env.envs.sources import check_source
 from deploy_env.envs.streams import STREAM_RANDOMIZE, STREAM_SENSOR_NOISE
+from deploy_env.layout import packed_layout
 from deploy_env.physics.cache import NCACHE
 from deploy_env.physics.constraints import FREE, LOCK, MODE_ENGAGED
 from deploy_env.physics.events import NO_ANGLE
@@ -93,6 +95,23 @@ SCENARIO_KEYS = (
 )
 
 
+# the kernel's output row of each deployment: the step's outcome, then the values of every
+# step's info (STEP_INFO_KEYS), which the single env reads with the outcome in one call
+OUT_ROWS = (
+    ("REWARD", 1, "1", "the step's reward"),
+    ("TERMINATED", 1, "flag", "1: the episode ended (success or failure)"),
+    ("SUCCESS", 1, "flag", "1: both wings locked"),
+    ("FAILURE", 1, "index", "-1 none, else the index in FAILURES"),
+    ("TIME", 1, "s", "time since launch"),
+    ("HINGE_ANGLE", 2, "rad", "q9, q10"),
+    ("HINGE_RATE", 2, "rad/s", "u9, u10"),
+    ("ENGAGED", 1, "flag", "1: the transmission engaged"),
+    ("LOCKED", 2, "flag", "1: wing B, wing C locked"),
+    ("ROLL", 1, "rad", "roll of the fuselage (3-2-1 Euler angles)"),
+)
+OUT, NOUT = packed_layout("OUT", OUT_ROWS)
+
+
 # ------------------------------------------------------------------------------ compiled parts
 @njit(cache=True)
 def _observe(e, X, MODE, T, P, W, K, steps, NOISE, O, CACHE):
@@ -140,10 +159,26 @@ def _step_one(e, action, arrays):
     o = O[e]
     _observe(e, X, MODE, T, P, W, K, steps, NOISE, O, CACHE)
     r, success, failure = reward_and_end(x, mode, met, T[e], K, prev[e], o, diverged)
-    out[e, 0] = r
-    out[e, 1] = 1.0 if (success or failure >= 0) else 0.0
-    out[e, 2] = 1.0 if success else 0.0
-    out[e, 3] = failure
+    out[e, OUT.REWARD] = r
+    out[e, OUT.TERMINATED] = 1.0 if (success or failure >= 0) else 0.0
+    out[e, OUT.SUCCESS] = 1.0 if success else 0.0
+    out[e, OUT.FAILURE] = failure
+    _record_info(out[e], x, mode, T[e])
+
+
+@njit(cache=True)
+def _record_info(row, x, mode, t):
+    """The step info's values into ``row`` (``OUT``'s info columns; the single env reads them
+    with the outcome in one call, :meth:`DeploymentBatch.step_first`)."""
+    row[OUT.TIME] = t
+    row[OUT.HINGE_ANGLE] = x[STATE.Q9]
+    row[OUT.HINGE_ANGLE + 1] = x[STATE.Q9 + 1]
+    row[OUT.HINGE_RATE] = x[STATE.U + SPEED.U9]
+    row[OUT.HINGE_RATE + 1] = x[STATE.U + SPEED.U9 + 1]
+    row[OUT.ENGAGED] = 1.0 if mode[MODE_ENGAGED] != 0 else 0.0
+    row[OUT.LOCKED] = 1.0 if mode[0] == LOCK else 0.0
+    row[OUT.LOCKED + 1] = 1.0 if mode[1] == LOCK else 0.0
+    row[OUT.ROLL] = euler_321(x)[0]
 
 
 @njit(cache=True)
@@ -154,20 +189,47 @@ def _step_or_idle(e, actions, active, arrays):
     # reset (or idle) since the last step: hand back its current observation
     X, MODE, MET, T, P, W, DT, SCHED, K, prev, steps, NOISE, O, CACHE, VBND, out = arrays
     _observe(e, X, MODE, T, P, W, K, steps, NOISE, O, CACHE)
-    out[e, 0] = 0.0
-    out[e, 1] = 0.0
-    out[e, 2] = 0.0
-    out[e, 3] = -1.0
+    out[e, OUT.REWARD] = 0.0
+    out[e, OUT.TERMINATED] = 0.0
+    out[e, OUT.SUCCESS] = 0.0
+    out[e, OUT.FAILURE] = -1.0
+    _record_info(out[e], X[e], MODE[e], T[e])
+
+
+@njit(cache=True, inline="always")
+def _kernel_arrays(F, I):
+    """The kernel's arrays (``DeploymentBatch.KERNEL_ARRAYS``, in order) from its float64 and
+    int64 buffers (:mod:`deploy_env.envs.buffers`)."""
+    return (
+        rows(F, I, 0),  # X
+        rows(I, I, 1),  # MODE
+        rows(F, I, 2),  # MET
+        flat(F, I, 3),  # T
+        rows(F, I, 4),  # P
+        rows(F, I, 5),  # W
+        flat(F, I, 6),  # DT
+        rows(F, I, 7),  # SCHED
+        flat(F, I, 8),  # K
+        rows(F, I, 9),  # prev
+        flat(I, I, 10),  # steps
+        cube(F, I, 11),  # NOISE
+        rows(F, I, 12),  # _obs
+        rows(F, I, 13),  # CACHE
+        rows(F, I, 14),  # VBND
+        rows(F, I, 15),  # _out
+    )
 
 
 @njit(cache=True)
-def _step_serial(actions, active, arrays):
+def _step_serial(actions, active, fbuf, ibuf):
+    arrays = _kernel_arrays(fbuf, ibuf)
     for e in range(arrays[0].shape[0]):
         _step_or_idle(e, actions, active, arrays)
 
 
 @njit(cache=True, parallel=True)
-def _step_parallel(actions, active, arrays):
+def _step_parallel(actions, active, fbuf, ibuf):
+    arrays = _kernel_arrays(fbuf, ibuf)
     for e in prange(arrays[0].shape[0]):
         _step_or_idle(e, actions, active, arrays)
 
@@ -215,7 +277,8 @@ class DeploymentBatch:
                                                  (N, dim) float32, reward, terminated, success,
                                                  failure code), each (N,)
     ``step_first(actions, active)``              the same, deployment 0's entries as Python
-                                                 scalars (the single environment)
+                                                 scalars, and its step info (the single
+                                                 environment)
     ``observe()``                                every deployment's observation (N, dim) float32
     ``step_info(i)``, ``reset_info(i)``          deployment i's info (``STEP_INFO_KEYS``; and
                                                  its ``scenario`` after a reset)
@@ -273,7 +336,7 @@ class DeploymentBatch:
         self.CACHE = np.zeros((n, NCACHE))
         # each deployment's physical validity bounds (physics/validity.py), set at reset
         self.VBND = np.zeros((n, NVB))
-        self._out = np.zeros((n, 4))
+        self._out = np.zeros((n, NOUT))
         self.K = task_constants(config)
         self.scenarios: list[dict | None] = [None] * n
         self._obs = np.zeros((n, config.obs_dim), dtype=np.float64)
@@ -283,8 +346,12 @@ class DeploymentBatch:
         rows = config.max_steps + 1 if self.noisy else 1
         self.NOISE = np.zeros((n, rows, len(NOISE_ROWS)))
         self._noise_std = noise_std(config.control_dt, config.params.gamma0, config.sensor_noise)
-        # the arrays are written in place, never replaced: one tuple serves every step
-        self._kernel_arrays = tuple(getattr(self, name) for name in self.KERNEL_ARRAYS)
+        # the kernel's arrays become views of two buffers, which the kernel takes instead of
+        # them (deploy_env/envs/buffers.py); written in place, never replaced
+        fbuf, ibuf, views = pack([getattr(self, name) for name in self.KERNEL_ARRAYS])
+        for name, view in zip(self.KERNEL_ARRAYS, views, strict=True):
+            setattr(self, name, view)
+        self._buffers = (fbuf, ibuf)
 
     # ---- reset
     def reset_one(self, i: int, rng: np.random.Generator, options: dict) -> None:
@@ -378,7 +445,8 @@ class DeploymentBatch:
         "VBND",
         "_out",
     )
-    """The arrays the step kernel takes, in its order (one tuple: ``_step_one`` unpacks it)."""
+    """The arrays the step kernel reads, in its order (``_kernel_arrays`` rebuilds them from the
+    two buffers; ``_step_one`` unpacks the tuple)."""
 
     # ---- copy (planners: branch a deployment and try another action sequence from there)
     SLOT_ARRAYS = (
@@ -426,14 +494,26 @@ class DeploymentBatch:
 
     def step_first(self, actions: np.ndarray, active: np.ndarray):
         """:meth:`step`, returning deployment 0's entries only, as Python scalars (the single
-        environment's step): (obs (dim,) float32, reward, terminated, success, failure code)."""
+        environment's step): (obs (dim,) float32, reward, terminated, success, failure code,
+        its :meth:`step_info`)."""
         self._advance(actions, active)
-        r, terminated, success, failure = self._out[0].tolist()
-        return self._obs[0].astype(np.float32), r, terminated > 0.5, success > 0.5, int(failure)
+        r, terminated, success, failure, t, q9, q10, u9, u10, engaged, lock_b, lock_c, roll = (
+            self._out[0].tolist()
+        )
+        info = {  # what step_info(0) gives, from the kernel's row (tests/test_env.py)
+            "time": t,
+            "hinge_angle": np.array((q9, q10)),
+            "hinge_rate": np.array((u9, u10)),
+            "transmission_engaged": engaged > 0.5,
+            "locked": np.array((lock_b > 0.5, lock_c > 0.5)),
+            "roll_deg": math.degrees(roll),
+        }
+        obs = self._obs[0].astype(np.float32)
+        return obs, r, terminated > 0.5, success > 0.5, int(failure), info
 
     def _advance(self, actions: np.ndarray, active: np.ndarray) -> None:
         step = _step_parallel if self.parallel else _step_serial
-        step(actions, active, self._kernel_arrays)
+        step(actions, active, *self._buffers)
 
     def observe(self) -> np.ndarray:
         _observe_all(

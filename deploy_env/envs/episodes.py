@@ -81,9 +81,10 @@ def step_episodes(
 
 def step_first_episode(batch, actions: np.ndarray, active: np.ndarray, max_steps: int):
     """:func:`step_episodes` for deployment 0 alone, in Python scalars (the single env's
-    step, without the arrays' cost): (obs (dim,) float32, reward, terminated, truncated, end
-    info or None)."""
-    obs, reward, terminated, success, failure = batch.step_first(actions, active)
+    step, without the arrays' cost): (obs (dim,) float32, reward, terminated, truncated, info),
+    the info the step info with the end info on top when the episode ended."""
+    obs, reward, terminated, success, failure, info = batch.step_first(actions, active)
     truncated = not terminated and int(batch.steps[0]) >= max_steps
-    final = batch.final_info(0, success, failure) if terminated or truncated else None
-    return obs, reward, terminated, truncated, final
+    if terminated or truncated:
+        info.update(batch.final_info(0, success, failure))
+    return obs, reward, terminated, truncated, info

@@ -266,12 +266,10 @@ class WingDeployEnv(gym.Env):
             when = "after the episode ended" if self._ended else "before reset()"
             raise RuntimeError(f"step() called {when}; call reset() first")
         self._action[0] = check_discrete_action(action)
-        obs, reward, done, truncated, final = step_first_episode(
+        obs, reward, done, truncated, info = step_first_episode(
             self._batch, self._action, self._active, self.max_episode_steps
         )
-        info = self._batch.step_info(0)
-        if final is not None:
-            info.update(final)
+        if done or truncated:
             self._needs_reset = True
             self._ended = True
         return obs, reward, done, truncated, info
