@@ -6,7 +6,8 @@ parameter object and its packed layout), ``state`` (the packed state layout), ``
 ``dynamics`` (M u' = f, note Eq. 5), ``constraints`` (imposition and relaxation, note Eqs. 3-8,
 14-15), ``rk4`` (the RK4 step), ``events`` (the event functions and their location inside a
 step), ``integrator`` (RK4 with located events: the sub-steps, cuts, impacts and clutch
-switches), ``simulate`` (whole deployments, with a ``solve_ivp`` reference path).  Nothing
+switches), ``records`` (the compiled record loop of a deployment's RK4 path), ``simulate``
+(whole deployments, with a ``solve_ivp`` reference path).  Nothing
 here imports gymnasium, torch or stable-baselines3 (``tests/test_layout.py`` checks it).
 """
 

@@ -34,7 +34,6 @@ from deploy_env.physics.events import (
 from deploy_env.physics.geometry import hinge_axis, stowed_frame
 from deploy_env.physics.integrator import (
     METRIC,
-    advance,
     apply_event,
     default_substep,
     new_metrics,
@@ -43,6 +42,7 @@ from deploy_env.physics.integrator import (
 )
 from deploy_env.physics.kinematics import euler_321
 from deploy_env.physics.params import PARAM, AircraftParams
+from deploy_env.physics.records import Records
 from deploy_env.physics.rk4 import derivative
 from deploy_env.physics.state import NX, SPEED, STATE
 from deploy_env.physics.validity import (
@@ -308,9 +308,16 @@ def simulate(
     invalid = _check(x, met, 0.0, bounds)
     marks = _time_marks(schedule, t_final)
     dt = default_substep(params) if dt is None else float(dt)
+    if method == "rk4":
+        records = Records(x, mode, t_final, record_interval, len(marks))
+        if invalid is None:
+            invalid = records.run(
+                x, mode, met, P, W, dt, sched, cache, bounds, marks, stop_when_locked
+            )
+        times, states, engaged = records.trajectory()
+        return _finish(params, times, states, engaged, met, t_final, invalid)
     times, states, engaged = [0.0], [x.copy()], [int(mode[MODE_ENGAGED])]
     t = 0.0
-    step = _rk4_segment if method == "rk4" else _reference_segment
     while t < t_final - 1e-15 and invalid is None:
         t_next = min(t_final, t + record_interval)
         for tm, _target in marks:
@@ -318,7 +325,9 @@ def simulate(
                 t_next = tm
         last = (x.copy(), mode.copy(), met.copy(), len(times))
         try:
-            t = step(x, mode, met, t, t_next, P, W, dt, sched, rigid, times, states, engaged, cache)
+            t = _reference_segment(
+                x, mode, met, t, t_next, P, W, dt, sched, rigid, times, states, engaged, cache
+            )
         except (ZeroDivisionError, FloatingPointError) as error:  # the compiled core diverged
             t = t_next
             invalid = f"the integration failed ({type(error).__name__}) before t = {t:.6g} s"
@@ -342,12 +351,6 @@ def _check(x, met, t, bounds) -> str | None:
     """None if the state is physically possible (physics/validity.py), else the reason."""
     code = state_is_physical(x, met, float(t), bounds, METRIC.I_B, METRIC.I_C)
     return invalid_reason(code, x, t, bounds)
-
-
-def _rk4_segment(
-    x, mode, met, t, t_next, P, W, dt, sched, rigid, times, states, engaged, cache=None
-):
-    return advance(x, mode, met, t, t_next, P, W, dt, sched, cache)
 
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(6)
