@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from numba import njit
 
-from deploy_env.envs.buffers import cube, flat, pack, rows
+from deploy_env.envs.buffers import cube, flat, pack, rows, views
 
 
 @njit
@@ -60,3 +60,15 @@ def test_the_compiled_side_sees_the_same_memory():
 def test_unsupported_arrays_are_refused(bad):
     with pytest.raises(ValueError, match="kernel array 1: float64 or int64 of 1-3 dimensions"):
         pack([np.zeros(2), bad])
+
+
+def test_views_rebuild_the_arrays_from_the_buffers_alone():
+    """What a copied or unpickled batch does: its arrays from its own two buffers."""
+    arrays = _arrays()
+    fbuf, ibuf, _ = pack(arrays)
+    fcopy, icopy = fbuf.copy(), ibuf.copy()
+    rebuilt = views(fcopy, icopy, len(arrays))
+    for a, v in zip(arrays, rebuilt, strict=True):
+        assert v.dtype == a.dtype and v.shape == a.shape and np.array_equal(v, a)
+        assert np.shares_memory(v, fcopy if a.dtype == np.float64 else icopy)
+        assert not np.shares_memory(v, fbuf) and not np.shares_memory(v, ibuf)

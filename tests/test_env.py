@@ -6,9 +6,11 @@ no NaN, determinism (also across processes), rendering, and the Gymnasium and SB
 
 from __future__ import annotations
 
+import copy
 import functools
 import hashlib
 import math
+import pickle
 import re
 import subprocess
 import sys
@@ -295,6 +297,25 @@ def test_step_info_from_the_kernel_row_is_the_batch_step_info(config):
             ended += 1
             env.reset()
     assert ended >= 2
+
+
+@pytest.mark.parametrize("how", ["deepcopy", "pickle"])
+def test_a_copy_steps_as_the_original_and_apart_from_it(how):
+    """A deep copy (or a pickled and loaded env) continues the episode exactly as the original
+    does, and stepping one leaves the other alone."""
+    env = gym.make(ENV_ID).unwrapped
+    env.reset(seed=3)
+    for _ in range(5):
+        env.step(1)
+    twin = copy.deepcopy(env) if how == "deepcopy" else pickle.loads(pickle.dumps(env))
+    start = env.state
+    for k in range(8):
+        got, want = twin.step(k % 2), env.step(k % 2)
+        assert got[0].tobytes() == want[0].tobytes() and got[1] == want[1]
+        assert twin.state.tobytes() == env.state.tobytes()
+    before = env.state
+    twin.step(1)
+    assert env.state.tobytes() == before.tobytes() and not np.array_equal(env.state, start)
 
 
 def test_reset_info_reports_the_scenario(env):

@@ -10,6 +10,7 @@ observations, rewards, terminations, truncations and infos must be identical.
 
 from __future__ import annotations
 
+import copy
 import math
 import re
 
@@ -459,6 +460,22 @@ def test_checked_actions_are_a_copy_of_the_callers_array():
         checked = vector_env.check_batch_actions(given, 3)
         assert checked.dtype == np.int64 and checked.tolist() == [1, 0, 1]
         assert not np.shares_memory(checked, np.asarray(given))
+
+
+def test_a_deep_copy_of_the_vector_env_steps_as_the_original():
+    envs = WingDeployVectorEnv(num_envs=4)
+    envs.reset(seed=2)
+    rng = np.random.default_rng(0)
+    for _ in range(4):
+        envs.step(rng.integers(0, 2, 4))
+    twin = copy.deepcopy(envs)
+    for _ in range(30):  # episodes end and reset on the way
+        a = rng.integers(0, 2, 4)
+        got, want = twin.step(a), envs.step(a)
+        for x, y in zip(got[:4], want[:4], strict=True):
+            assert np.asarray(x).tobytes() == np.asarray(y).tobytes()
+        assert twin.batch.X.tobytes() == envs.batch.X.tobytes()
+    assert not np.shares_memory(twin.batch.X, envs.batch.X)
 
 
 def test_step_info_masks_are_separate_arrays():

@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit, prange
 
 from deploy_env import checks
-from deploy_env.envs.buffers import cube, flat, pack, rows
+from deploy_env.envs.buffers import cube, flat, pack, rows, views
 from deploy_env.envs.config import (  # noqa: F401  (make_config, validate_options: re-exported)
     RANDOMIZE_DEFAULTS,
     RewardWeights,
@@ -447,6 +447,20 @@ class DeploymentBatch:
     )
     """The arrays the step kernel reads, in its order (``_kernel_arrays`` rebuilds them from the
     two buffers; ``_step_one`` unpacks the tuple)."""
+
+    # ---- copy and pickle: the kernel's arrays are views of the two buffers, so a copy (or an
+    # unpickled batch) rebuilds them from its own buffers rather than copying them apart
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        for name in self.KERNEL_ARRAYS:
+            del state[name]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        arrays = views(*self._buffers, len(self.KERNEL_ARRAYS))
+        for name, view in zip(self.KERNEL_ARRAYS, arrays, strict=True):
+            setattr(self, name, view)
 
     # ---- copy (planners: branch a deployment and try another action sequence from there)
     SLOT_ARRAYS = (
