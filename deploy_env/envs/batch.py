@@ -343,13 +343,13 @@ class DeploymentBatch:
         # the avionics set's noise of every step of each episode (observation units), drawn at
         # reset from the episode's own stream STREAM_SENSOR_NOISE (a 1-step dummy otherwise)
         self.noisy = config.observation == "avionics" and config.sensor_noise > 0.0
-        rows = config.max_steps + 1 if self.noisy else 1
-        self.NOISE = np.zeros((n, rows, len(NOISE_ROWS)))
+        noise_steps = config.max_steps + 1 if self.noisy else 1
+        self.NOISE = np.zeros((n, noise_steps, len(NOISE_ROWS)))
         self._noise_std = noise_std(config.control_dt, config.params.gamma0, config.sensor_noise)
         # the kernel's arrays become views of two buffers, which the kernel takes instead of
         # them (deploy_env/envs/buffers.py); written in place, never replaced
-        fbuf, ibuf, views = pack([getattr(self, name) for name in self.KERNEL_ARRAYS])
-        for name, view in zip(self.KERNEL_ARRAYS, views, strict=True):
+        fbuf, ibuf, arrays = pack([getattr(self, name) for name in self.KERNEL_ARRAYS])
+        for name, view in zip(self.KERNEL_ARRAYS, arrays, strict=True):
             setattr(self, name, view)
         self._buffers = (fbuf, ibuf)
 
