@@ -112,6 +112,20 @@ OUT_ROWS = (
 OUT, NOUT = packed_layout("OUT", OUT_ROWS)
 
 
+def _step_info(t, q9, q10, u9, u10, engaged, lock_b, lock_c, roll) -> dict:
+    """One step's info (keys ``STEP_INFO_KEYS``, in order; a literal on this hot path,
+    checked against the declaration by tests/test_env.py) from its values as Python scalars
+    (angles in rad); its arrays are its own."""
+    return {
+        "time": t,
+        "hinge_angle": np.array((q9, q10)),
+        "hinge_rate": np.array((u9, u10)),
+        "transmission_engaged": engaged,
+        "locked": np.array((lock_b, lock_c)),
+        "roll_deg": math.degrees(roll),
+    }
+
+
 # ------------------------------------------------------------------------------ compiled parts
 @njit(cache=True)
 def _observe(e, X, MODE, T, P, W, K, steps, NOISE, O, CACHE):
@@ -135,11 +149,12 @@ def _observe(e, X, MODE, T, P, W, K, steps, NOISE, O, CACHE):
 
 
 @njit(cache=True)
-def _step_one(e, action, arrays):
+def _step_one(e, action, arrays, record_info):
     """One control interval of deployment e: transmission target, integration, the physical
     validity check (physics/validity.py, bounds ``VBND[e]``), observation, reward and end
     (:func:`~deploy_env.envs.reward.reward_and_end`).  ``out[e]`` = (reward, terminated,
-    success, failure code).  ``arrays``: the batch's arrays (``DeploymentBatch.KERNEL_ARRAYS``)."""
+    success, failure code), then with ``record_info`` the step info's values (``OUT``).
+    ``arrays``: the batch's arrays (``DeploymentBatch.KERNEL_ARRAYS``)."""
     X, MODE, MET, T, P, W, DT, SCHED, K, prev, steps, NOISE, O, CACHE, VBND, out = arrays
     x = X[e]
     mode = MODE[e]
@@ -163,7 +178,8 @@ def _step_one(e, action, arrays):
     out[e, OUT.TERMINATED] = 1.0 if (success or failure >= 0) else 0.0
     out[e, OUT.SUCCESS] = 1.0 if success else 0.0
     out[e, OUT.FAILURE] = failure
-    _record_info(out[e], x, mode, T[e])
+    if record_info:
+        _record_info(out[e], x, mode, T[e])
 
 
 @njit(cache=True)
@@ -182,9 +198,9 @@ def _record_info(row, x, mode, t):
 
 
 @njit(cache=True)
-def _step_or_idle(e, actions, active, arrays):
+def _step_or_idle(e, actions, active, arrays, record_info):
     if active[e]:
-        _step_one(e, actions[e], arrays)
+        _step_one(e, actions[e], arrays, record_info)
         return
     # reset (or idle) since the last step: hand back its current observation
     X, MODE, MET, T, P, W, DT, SCHED, K, prev, steps, NOISE, O, CACHE, VBND, out = arrays
@@ -193,7 +209,8 @@ def _step_or_idle(e, actions, active, arrays):
     out[e, OUT.TERMINATED] = 0.0
     out[e, OUT.SUCCESS] = 0.0
     out[e, OUT.FAILURE] = -1.0
-    _record_info(out[e], X[e], MODE[e], T[e])
+    if record_info:
+        _record_info(out[e], X[e], MODE[e], T[e])
 
 
 @njit(cache=True, inline="always")
@@ -221,17 +238,17 @@ def _kernel_arrays(F, I):
 
 
 @njit(cache=True)
-def _step_serial(actions, active, fbuf, ibuf):
+def _step_serial(actions, active, fbuf, ibuf, record_info):
     arrays = _kernel_arrays(fbuf, ibuf)
     for e in range(arrays[0].shape[0]):
-        _step_or_idle(e, actions, active, arrays)
+        _step_or_idle(e, actions, active, arrays, record_info)
 
 
 @njit(cache=True, parallel=True)
-def _step_parallel(actions, active, fbuf, ibuf):
+def _step_parallel(actions, active, fbuf, ibuf, record_info):
     arrays = _kernel_arrays(fbuf, ibuf)
     for e in prange(arrays[0].shape[0]):
-        _step_or_idle(e, actions, active, arrays)
+        _step_or_idle(e, actions, active, arrays, record_info)
 
 
 @njit(cache=True)
@@ -496,7 +513,7 @@ class DeploymentBatch:
         Returns (obs (N, dim) float32, reward (N,), terminated (N,), success (N,), failure
         code (N,): -1 none, else the index in FAILURES); inactive entries are 0/False/-1.
         """
-        self._advance(actions, active)
+        self._advance(actions, active, record_info=False)
         out = self._out
         return (
             self._obs.astype(np.float32),
@@ -510,24 +527,19 @@ class DeploymentBatch:
         """:meth:`step`, returning deployment 0's entries only, as Python scalars (the single
         environment's step): (obs (dim,) float32, reward, terminated, success, failure code,
         its :meth:`step_info`)."""
-        self._advance(actions, active)
+        self._advance(actions, active, record_info=True)
         r, terminated, success, failure, t, q9, q10, u9, u10, engaged, lock_b, lock_c, roll = (
             self._out[0].tolist()
         )
-        info = {  # what step_info(0) gives, from the kernel's row (tests/test_env.py)
-            "time": t,
-            "hinge_angle": np.array((q9, q10)),
-            "hinge_rate": np.array((u9, u10)),
-            "transmission_engaged": engaged > 0.5,
-            "locked": np.array((lock_b > 0.5, lock_c > 0.5)),
-            "roll_deg": math.degrees(roll),
-        }
+        info = _step_info(t, q9, q10, u9, u10, engaged > 0.5, lock_b > 0.5, lock_c > 0.5, roll)
         obs = self._obs[0].astype(np.float32)
         return obs, r, terminated > 0.5, success > 0.5, int(failure), info
 
-    def _advance(self, actions: np.ndarray, active: np.ndarray) -> None:
+    def _advance(self, actions: np.ndarray, active: np.ndarray, record_info: bool) -> None:
+        """The compiled step; ``record_info``: also write the step info's values into the
+        output rows (only the single env reads them)."""
         step = _step_parallel if self.parallel else _step_serial
-        step(actions, active, *self._buffers)
+        step(actions, active, *self._buffers, record_info)
 
     def observe(self) -> np.ndarray:
         _observe_all(
@@ -546,17 +558,14 @@ class DeploymentBatch:
 
     # ---- info
     def step_info(self, i: int) -> dict:
-        """The info of every step (keys ``STEP_INFO_KEYS``, in order; a literal on this hot
-        path, checked against the declaration by tests/test_env.py)."""
-        x = self.X[i]
-        return {
-            "time": float(self.T[i]),
-            "hinge_angle": x[STATE.Q9 : STATE.Q9 + 2].copy(),
-            "hinge_rate": x[STATE.U + SPEED.U9 : STATE.U + NU].copy(),
-            "transmission_engaged": bool(self.MODE[i, MODE_ENGAGED]),
-            "locked": self.MODE[i, :2] == LOCK,
-            "roll_deg": math.degrees(euler_321(x)[0]),
-        }
+        """The info of every step (keys ``STEP_INFO_KEYS``), from deployment i's arrays."""
+        x, mode = self.X[i], self.MODE[i]
+        q9, q10 = x[STATE.Q9 : STATE.Q9 + 2].tolist()
+        u9, u10 = x[STATE.U + SPEED.U9 : STATE.U + NU].tolist()
+        engaged = bool(mode[MODE_ENGAGED] != 0)
+        lock_b, lock_c = bool(mode[0] == LOCK), bool(mode[1] == LOCK)
+        roll = euler_321(x)[0]
+        return _step_info(float(self.T[i]), q9, q10, u9, u10, engaged, lock_b, lock_c, roll)
 
     def reset_info(self, i: int) -> dict:
         """The info of a freshly reset deployment i: its step info and its scenario."""
