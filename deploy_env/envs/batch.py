@@ -513,7 +513,7 @@ class DeploymentBatch:
         Returns (obs (N, dim) float32, reward (N,), terminated (N,), success (N,), failure
         code (N,): -1 none, else the index in FAILURES); inactive entries are 0/False/-1.
         """
-        self._advance(actions, active, record_info=False)
+        self._advance(actions, active, record_info=0)
         out = self._out
         return (
             self._obs.astype(np.float32),
@@ -527,7 +527,7 @@ class DeploymentBatch:
         """:meth:`step`, returning deployment 0's entries only, as Python scalars (the single
         environment's step): (obs (dim,) float32, reward, terminated, success, failure code,
         its :meth:`step_info`)."""
-        self._advance(actions, active, record_info=True)
+        self._advance(actions, active, record_info=1)
         r, terminated, success, failure, t, q9, q10, u9, u10, engaged, lock_b, lock_c, roll = (
             self._out[0].tolist()
         )
@@ -535,9 +535,10 @@ class DeploymentBatch:
         obs = self._obs[0].astype(np.float32)
         return obs, r, terminated > 0.5, success > 0.5, int(failure), info
 
-    def _advance(self, actions: np.ndarray, active: np.ndarray, record_info: bool) -> None:
-        """The compiled step; ``record_info``: also write the step info's values into the
-        output rows (only the single env reads them)."""
+    def _advance(self, actions: np.ndarray, active: np.ndarray, record_info: int) -> None:
+        """The compiled step; ``record_info`` 1: also write the step info's values into the
+        output rows (only the single env reads them; an int, which a compiled call takes
+        faster than a bool)."""
         step = _step_parallel if self.parallel else _step_serial
         step(actions, active, *self._buffers, record_info)
 
