@@ -26,6 +26,8 @@ __all__ = ["is_number", "number", "integer", "flag", "vector", "choice", "interv
 
 def is_number(value) -> bool:
     """True for int, float and numpy integer/floating scalars (0-d arrays too), not for bools."""
+    if type(value) is float or type(value) is int:  # the common case, without the ABC checks
+        return True
     if isinstance(value, np.ndarray):
         if value.ndim != 0:
             return False

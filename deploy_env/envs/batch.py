@@ -52,7 +52,13 @@ from deploy_env.physics.integrator import (
 from deploy_env.physics.kinematics import euler_321
 from deploy_env.physics.simulate import initial_state
 from deploy_env.physics.state import NU, NX, SPEED, STATE
-from deploy_env.physics.validity import NVB, state_is_physical, validity_bounds, wind_speed_bound
+from deploy_env.physics.validity import (
+    NVB,
+    VB,
+    launch_bounds,
+    state_is_physical,
+    wind_speed_bound,
+)
 from deploy_env.wind.distribution import build_wind, wind_width
 
 __all__ = [
@@ -237,6 +243,34 @@ def _kernel_arrays(F, I):
     )
 
 
+_MET0 = new_metrics()  # the metrics at an episode's start (read by _start_episode)
+_MET0.flags.writeable = False
+
+
+@njit(cache=True)
+def _start_episode(i, fbuf, ibuf, x0, met0, launch, wind_speed, rigid):
+    """Deployment i's episode start, once its parameters, wind and noise rows are written: the
+    launch state ``x0``, wings free and the transmission disengaged, the metrics ``met0``, time,
+    steps, the reward's memory and the assembly cache zero (new parameters and wind: nothing
+    cached holds), the validity bounds of ``launch`` (``validity.launch_bounds``) in winds up to
+    ``wind_speed`` (``validity.with_wind``), and then the fold-back stops made consistent."""
+    X, MODE, MET, T, P, W, DT, SCHED, K, prev, steps, NOISE, O, CACHE, VBND, out = _kernel_arrays(
+        fbuf, ibuf
+    )
+    X[i, :] = x0
+    MODE[i, 0] = FREE
+    MODE[i, 1] = FREE
+    MODE[i, MODE_ENGAGED] = 0
+    MET[i, :] = met0
+    T[i] = 0.0
+    steps[i] = 0
+    prev[i, :] = 0.0
+    CACHE[i, :] = 0.0
+    VBND[i, :] = launch
+    VBND[i, VB.V_REF] = launch[VB.V_REF] + 2.0 * wind_speed + 1.0
+    resolve_contacts(X[i], 0.0, P[i], W[i], MODE[i], rigid, MET[i], CACHE[i])
+
+
 @njit(cache=True)
 def _step_serial(actions, active, fbuf, ibuf, record_info):
     arrays = _kernel_arrays(fbuf, ibuf)
@@ -369,6 +403,7 @@ class DeploymentBatch:
         for name, view in zip(self.KERNEL_ARRAYS, arrays, strict=True):
             setattr(self, name, view)
         self._buffers = (fbuf, ibuf)
+        self._launches: dict = {}  # (params, launch speed) -> (x0, launch bounds): _launch
 
     # ---- reset
     def reset_one(self, i: int, rng: np.random.Generator, options: dict) -> None:
@@ -417,24 +452,9 @@ class DeploymentBatch:
         self.W[i] = build_wind(
             scen, streams, cfg.deadline + 2 * cfg.control_dt, cfg.turbulence_dt, max(v0, 1.0)
         )
-        self.X[i] = initial_state(params, v0)
-        self.MODE[i] = (FREE, FREE, 0)
-        self.MET[i] = new_metrics()
-        self.T[i] = 0.0
-        self.steps[i] = 0
-        self.prev[i] = 0.0
-        self.CACHE[i] = 0.0  # new parameters and wind: nothing cached holds
-        self.VBND[i] = validity_bounds(params, self.X[i], wind_speed_bound(self.W[i]))
-        resolve_contacts(
-            self.X[i],
-            0.0,
-            self.P[i],
-            self.W[i],
-            self.MODE[i],
-            params.rigid,
-            self.MET[i],
-            self.CACHE[i],
-        )
+        x0, launch = self._launch(params, v0)
+        fbuf, ibuf = self._buffers
+        _start_episode(i, fbuf, ibuf, x0, _MET0, launch, wind_speed_bound(self.W[i]), params.rigid)
         scen = dict(scen)
         scen.update(
             launch_speed=v0,
@@ -443,6 +463,25 @@ class DeploymentBatch:
             stiffness="rigid" if math.isinf(quantities["stiffness"]) else quantities["stiffness"],
         )
         self.scenarios[i] = {k: scen[k] for k in SCENARIO_KEYS}
+
+    LAUNCHES = 16
+    """How many (parameters, launch speed) pairs a batch keeps the launch of (``_launch``)."""
+
+    def _launch(self, params, launch_speed: float) -> tuple[np.ndarray, np.ndarray]:
+        """(launch state, ``launch_bounds``) of ``params`` at ``launch_speed``: computed on
+        the first reset with them and kept (read only), since they depend on nothing else; a
+        batch whose episodes draw their parameters keeps the last ``LAUNCHES`` pairs."""
+        key = (params, launch_speed)
+        launch = self._launches.get(key)
+        if launch is None:
+            x0 = initial_state(params, launch_speed)
+            launch = (x0, launch_bounds(params, x0))
+            for a in launch:
+                a.flags.writeable = False
+            if len(self._launches) >= self.LAUNCHES:
+                self._launches.clear()
+            self._launches[key] = launch
+        return launch
 
     KERNEL_ARRAYS = (
         "X",

@@ -59,6 +59,8 @@ __all__ = [
     "ANGLE_TOL",
     "AIR_RATE",
     "validity_bounds",
+    "launch_bounds",
+    "with_wind",
     "state_is_physical",
     "invalid_reason",
     "wind_speed_bound",
@@ -144,7 +146,23 @@ def _inertia_bounds(params) -> tuple[float, float, float, float, float]:
 
 def validity_bounds(params, x0: np.ndarray, wind_speed: float) -> np.ndarray:
     """The bounds vector (``VB_ROWS``) of a deployment of ``params`` (AircraftParams) from the
-    launch state ``x0`` in winds no faster than ``wind_speed`` m/s."""
+    launch state ``x0`` in winds no faster than ``wind_speed`` m/s:
+    ``with_wind(launch_bounds(params, x0), wind_speed)``."""
+    return with_wind(launch_bounds(params, x0), wind_speed)
+
+
+def with_wind(launch: np.ndarray, wind_speed: float) -> np.ndarray:
+    """The bounds vector of a deployment in winds no faster than ``wind_speed`` m/s, from its
+    ``launch_bounds`` (not changed): only the reference airspeed depends on the wind."""
+    B = launch.copy()
+    B[VB.V_REF] = float(launch[VB.V_REF]) + 2.0 * float(wind_speed) + 1.0
+    return B
+
+
+def launch_bounds(params, x0: np.ndarray) -> np.ndarray:
+    """The bounds vector of a deployment of ``params`` from the launch state ``x0`` before the
+    wind enters: ``V_REF`` holds the launch speed alone (``with_wind`` adds the wind's part).
+    It depends on the parameters and the launch state only, so a batch's resets reuse it."""
     i_lambda, i_hinge, reach, i_body, i_root = _inertia_bounds(params)
     gamma0 = params.gamma0
     # the launch state's internal energy: elastic, hinge, elastic-rate and body-rate parts
@@ -166,7 +184,7 @@ def validity_bounds(params, x0: np.ndarray, wind_speed: float) -> np.ndarray:
     B = np.empty(NVB)
     B[VB.E0] = e0
     B[VB.M_AIR] = params.total_mass if air else 0.0
-    B[VB.V_REF] = v0 + 2.0 * float(wind_speed) + 1.0
+    B[VB.V_REF] = v0
     B[VB.G] = params.gravity if params.gravity_on else 0.0
     B[VB.REACH] = reach
     B[VB.I_LAMBDA] = i_lambda

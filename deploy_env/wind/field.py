@@ -60,9 +60,19 @@ def wind_vector(mean=(0.0, 0.0, 0.0), gust=None, turbulence=None) -> np.ndarray:
         w[WIND.TURB_DT] = float(interval)
         w[WIND.TURB_N] = n
         w[WIND.TURB :] = samples.ravel()
-    if not np.all(np.isfinite(w)):
+    if not _all_finite(w):
         raise ValueError("wind must be finite (mean, gust and turbulence samples)")
     return w
+
+
+@njit(cache=True)
+def _all_finite(w):
+    """``np.all(np.isfinite(w))`` of a 1-D array, without numpy's reduction machinery (a
+    sixth of a reset's packing of the wind)."""
+    for v in w:
+        if not math.isfinite(v):
+            return False
+    return True
 
 
 @njit(cache=True, inline="always")
