@@ -4,10 +4,13 @@ Runs ``agents.training.main`` with the given arguments in this process and times
 into the environment's core (``DeploymentBatch.step``, ``reset_one`` and ``observe``: the
 compiled physics and task kernel of the training VecEnv and of the validation runs alike) by
 wrapping those three methods for the duration (a measurement of this process only; nothing is
-changed on disk beyond what train.py itself writes).  Prints and writes (``--profile-out``,
-default ``results/profile_training.json``) the wall time, the time in the environment, its
-share (of the training phase, the validations included, and of the whole run), and the
-training steps/s.  The kernels are compiled (or loaded from numba's cache) before the timing
+changed on disk beyond what train.py itself writes).  It also times the whole environment as
+the learner sees it: the training VecEnv's ``step_wait`` and ``reset`` (its Python around the
+core included: each sub-env's info dict, the reset infos) and the core's calls from elsewhere
+(the validations).  Prints and writes (``--profile-out``, default
+``results/profile_training.json``) the wall time, the time in the environment (core and
+whole), its share (of the training phase, the validations included, and of the whole run),
+and the training steps/s.  The kernels are compiled (or loaded from numba's cache) before the timing
 starts, so that a checkout with a cold cache does not count its compilation as the
 environment's time.  Before anything runs, train.py's arguments are checked as train.py checks
 them, and ``--profile-out`` must be a writable file path outside the run directory (``--out``),
@@ -79,31 +82,52 @@ def main(argv: list[str]) -> int:
             f"--profile-out {out}: lies inside the run directory --out {run_dir}, whose files "
             "are train.py's; give a path outside it",
         )
-    warm_s = warm_up()
-    spent = {"step": [0, 0.0], "reset_one": [0, 0.0], "observe": [0, 0.0]}
-    originals = {name: getattr(DeploymentBatch, name) for name in spent}
+    from deploy_env.envs.sb3 import WingDeploySB3VecEnv
 
-    def timed(name):
-        inner = originals[name]
+    warm_s = warm_up()
+    # the core: the batch's calls, wherever they come from; the whole: the training VecEnv's
+    # own calls (its Python around the batch included: the per-sub-env infos, the resets'
+    # infos) and the core's calls from elsewhere (the validations)
+    spent = {"step": [0, 0.0], "reset_one": [0, 0.0], "observe": [0, 0.0]}
+    vec_spent = {"step_wait": [0, 0.0], "reset": [0, 0.0]}
+    outside = [0.0]  # the core's seconds outside the VecEnv's calls
+    depth = [0]
+    targets = [(DeploymentBatch, name, spent) for name in spent]
+    targets += [(WingDeploySB3VecEnv, name, vec_spent) for name in vec_spent]
+    originals = [(cls, name, getattr(cls, name)) for cls, name, _ in targets]
+
+    def timed(inner, name, table):
+        core = table is spent
 
         def call(self, *args, **kwargs):
+            depth[0] += not core
             t0 = time.perf_counter()
             try:
                 return inner(self, *args, **kwargs)
             finally:
-                row = spent[name]
+                dt = time.perf_counter() - t0
+                depth[0] -= not core
+                row = table[name]
                 row[0] += 1
-                row[1] += time.perf_counter() - t0
+                row[1] += dt
+                if core and depth[0] == 0:
+                    outside[0] += dt
 
         return call
 
-    for name in spent:
-        setattr(DeploymentBatch, name, timed(name))
+    for (cls, name, table), (_, _, inner) in zip(targets, originals, strict=True):
+        setattr(cls, name, timed(inner, name, table))
+
+    def totals() -> tuple[float, float]:
+        """(the core's seconds, the whole environment's seconds) so far."""
+        core = sum(t for _, t in spent.values())
+        return core, sum(t for _, t in vec_spent.values()) + outside[0]
+
     comparison = training_cli.final_comparison
-    at_comparison = []  # the environment's time when the final comparison starts
+    at_comparison = []  # the environment's times when the final comparison starts
 
     def timed_comparison(*args, **kwargs):
-        at_comparison.append(sum(t for _, t in spent.values()))
+        at_comparison.append(totals())
         return comparison(*args, **kwargs)
 
     training_cli.final_comparison = timed_comparison
@@ -111,13 +135,13 @@ def main(argv: list[str]) -> int:
     try:
         result = training_cli.main(argv)
     finally:
-        for name, fn in originals.items():
-            setattr(DeploymentBatch, name, fn)
+        for cls, name, fn in originals:
+            setattr(cls, name, fn)
         training_cli.final_comparison = comparison
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-    env = sum(t for _, t in spent.values())
+    env, whole = totals()
     train_s = float(result["train_seconds"])
-    env_train = at_comparison[0] if at_comparison else env
+    env_train, whole_train = at_comparison[0] if at_comparison else (env, whole)
     doc = {
         "argv": argv,
         "wall_s": wall,
@@ -130,12 +154,17 @@ def main(argv: list[str]) -> int:
         "env_in_training_s": env_train,
         "env_share_of_training": env_train / train_s,
         "env_calls": {k: {"calls": c, "seconds": t} for k, (c, t) in spent.items()},
+        "whole_env_in_training_s": whole_train,
+        "whole_env_share_of_training": whole_train / train_s,
+        "vecenv_calls": {k: {"calls": c, "seconds": t} for k, (c, t) in vec_spent.items()},
         "warm_up_s": warm_s,
         "loadavg_end": list(os.getloadavg()),
     }
     print(
         f"training {train_s:.1f} s ({doc['train_steps_per_s']:,.0f} steps/s), of it in the "
-        f"environment {env_train:.1f} s = {100 * env_train / train_s:.1f} %; whole run wall "
+        f"environment {env_train:.1f} s = {100 * env_train / train_s:.1f} % (with the "
+        f"training VecEnv's Python {whole_train:.1f} s = {100 * whole_train / train_s:.1f} %); "
+        "whole run wall "
         f"{wall:.1f} s, CPU {cpu:.1f} s, in the environment {env:.1f} s"
     )
     atomic_write(out, json.dumps(doc, indent=1) + "\n")

@@ -208,18 +208,23 @@ def training_section() -> list[str]:
         + " and ".join(f"{d['loadavg_end'][0]:.2f}" for _, d in rows)
         + "). The environment's time is every call into `DeploymentBatch.step`, "
         "`reset_one` and `observe` (the training VecEnv and the validations during training), "
-        "after the compiled kernels were loaded.",
+        'after the compiled kernels were loaded; "with its Python" adds what the training '
+        "VecEnv does around those calls (`step_wait` and `reset` timed whole: each "
+        "sub-environment's info dict, the reset infos).",
         "",
         "| version | training (s) | steps/s | in the environment (s) | of it steps / resets (s) "
-        "| share of training |",
-        "|---|---:|---:|---:|---:|---:|",
+        "| share of training | with its Python |",
+        "|---|---:|---:|---:|---:|---:|---:|",
     ]
     for n, d in rows:
         calls = d["env_calls"]
+        whole = d.get("whole_env_share_of_training")
         lines.append(
             f"| {names[n]} | {d['train_s']:.0f} | {d['train_steps_per_s']:,.0f} | "
             f"{d['env_in_training_s']:.1f} | {calls['step']['seconds']:.1f} / "
-            f"{calls['reset_one']['seconds']:.1f} | {100 * d['env_share_of_training']:.1f} % |"
+            f"{calls['reset_one']['seconds']:.1f} | {100 * d['env_share_of_training']:.1f} % | "
+            + ("not measured" if whole is None else f"{100 * whole:.1f} %")
+            + " |"
         )
     return lines + [""]
 

@@ -10,6 +10,7 @@ import pytest
 from test_train import FAST
 
 from deploy_env.envs.batch import DeploymentBatch
+from deploy_env.envs.sb3 import WingDeploySB3VecEnv
 
 ROOT = Path(__file__).resolve().parents[1]
 # train.py's tiny runs (4 envs x 128 steps), 512 steps with validations every 256
@@ -27,6 +28,7 @@ def _script():
 @pytest.mark.slow
 def test_profile_counts_the_environment_calls_of_training_and_validation(tmp_path):
     originals = {n: getattr(DeploymentBatch, n) for n in ("step", "reset_one", "observe")}
+    vec_originals = {n: getattr(WingDeploySB3VecEnv, n) for n in ("step_wait", "reset")}
     out = tmp_path / "profile.json"
     assert _script().main(["--profile-out", str(out), "--out", str(tmp_path / "run"), *TINY]) == 0
     doc = json.loads(out.read_text())
@@ -37,10 +39,20 @@ def test_profile_counts_the_environment_calls_of_training_and_validation(tmp_pat
     assert calls["reset_one"]["calls"] >= 4 + 4  # the training envs and the validation scenarios
     assert 0.0 < doc["env_in_training_s"] < doc["train_s"] <= doc["wall_s"]
     assert doc["env_share_of_training"] == pytest.approx(doc["env_in_training_s"] / doc["train_s"])
+    # the whole environment: the training VecEnv's calls (the core's inside them) and the
+    # core's calls from the validations; more than the core, less than the training
+    vec = doc["vecenv_calls"]
+    assert vec["step_wait"]["calls"] == 128 and vec["reset"]["calls"] >= 1
+    assert doc["env_in_training_s"] < doc["whole_env_in_training_s"] < doc["train_s"]
+    assert vec["step_wait"]["seconds"] + vec["reset"]["seconds"] <= doc["whole_env_in_training_s"]
+    assert doc["whole_env_share_of_training"] == pytest.approx(
+        doc["whole_env_in_training_s"] / doc["train_s"]
+    )
     # the kernels were loaded before the timing: not counted as the environment's time
     assert doc["warm_up_s"] > 0.0
     # the timing wrappers are gone once the run is over
     assert {n: getattr(DeploymentBatch, n) for n in originals} == originals
+    assert {n: getattr(WingDeploySB3VecEnv, n) for n in vec_originals} == vec_originals
 
 
 @pytest.mark.parametrize(
