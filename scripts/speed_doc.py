@@ -38,6 +38,7 @@ REFS = {  # the versions compared with, as the tables name them
     "2cbc2c3": "the clutch's slip rule before it was written once",
     "a19ae6b": "the step kernel before its small functions were inlined",
     "51ec8ff": "the code before the info row, the kernel's buffers and the compiled record loop",
+    "c375fc5": "the resets before their launch was kept",
 }
 TARGETS_AGAINST = (
     "b0f80f7"  # the speed targets are stated against the version before the full model
