@@ -827,10 +827,19 @@ def against_main(args):
             for k, t in targets.items()
         },
     }  # fmt: skip
-    print(f"{'deployment':22s} {'now ms':>8s} {'ref ms':>8s} {'speed-up':>9s}  (median CPU)")
+    print(
+        f"{'deployment':22s} {'now ms':>8s} {'ref ms':>8s} {'speed-up':>9s}  (median CPU; "
+        "the rounds' range, now / ref: the host's noise)"
+    )
     for k in med["now"]:
         a, b = med["now"][k]["cpu_ms_median"], med["ref"][k]["cpu_ms_median"]
-        print(f"{k:22s} {a:8.3f} {b:8.3f} {ratio[k]:8.2f}x")
+        spread = " / ".join(
+            "{:.3f}-{:.3f}".format(
+                *(f(r[k]["cpu_ms_median"] for r in runs[side]) for f in (min, max))
+            )
+            for side in ("now", "ref")
+        )
+        print(f"{k:22s} {a:8.3f} {b:8.3f} {ratio[k]:8.2f}x  {spread}")
     for k, t in results["targets_cpu_ms"].items():
         print(
             f"target {k}: {t['reached']:.3f} ms (<= {t['target']:g}) -> {'met' if t['met'] else 'NOT met'}"

@@ -82,7 +82,14 @@ def env_section(ref: str) -> list[str]:
     c = doc["single_over_cartpole"]
     lines += [
         "",
-        f"Single env over CartPole-v1: {c['now']:.3f} (this version), {c['ref']:.3f} ({ref}).",
+        f"Single env over CartPole-v1: {c['now']:.3f} (this version), {c['ref']:.3f} ({ref}). "
+        "The host's noise: CartPole-v1, the same code in both, ran "
+        + " and ".join(
+            f"{_round_range(doc['runs'][side], 'cartpole_raw_random', 'steps_per_s', 1e-3, 0)}"
+            f"k steps/s in {label}'s rounds"
+            for side, label in (("now", "this version"), ("ref", ref))
+        )
+        + ".",
         "",
     ]
     if ref != TARGETS_AGAINST:  # the targets are stated against one version
@@ -93,6 +100,12 @@ def env_section(ref: str) -> list[str]:
             f"| {name.replace('_', ' ')} >= {t['target']:g} | {t['reached']:.2f} | {'met' if t['met'] else '**not met**'} |"
         )
     return lines + [""]
+
+
+def _round_range(runs: list, case: str, field: str, scale: float, digits: int) -> str:
+    """``lo-hi``: the range of one case's figure over a side's rounds (the host's noise)."""
+    values = [scale * r[case][field] for r in runs]
+    return f"{min(values):,.{digits}f}-{max(values):,.{digits}f}"
 
 
 def physics_section(ref: str) -> list[str]:
@@ -109,12 +122,15 @@ def physics_section(ref: str) -> list[str]:
         f"to both wings locked (LD, 13 m/s sidewind, one `advance` per 5 ms), CPU ms, medians of "
         f"{doc['rounds']} alternating rounds of {doc['reps']} ({_load_text(doc)}).",
         "",
-        f"| deployment | this version | {name} | speed-up |",
-        "|---|---:|---:|---:|",
+        f"| deployment | this version | {name} | speed-up | rounds (this version; {name}) |",
+        "|---|---:|---:|---:|---:|",
     ]
     for k in med["now"]:
         a, b = med["now"][k]["cpu_ms_median"], med["ref"][k]["cpu_ms_median"]
-        lines.append(f"| {k.replace('_', ', ')} | {a:.3f} | {b:.3f} | {b / a:.2f}x |")
+        spread = "; ".join(
+            _round_range(doc["runs"][side], k, "cpu_ms_median", 1.0, 3) for side in ("now", "ref")
+        )
+        lines.append(f"| {k.replace('_', ', ')} | {a:.3f} | {b:.3f} | {b / a:.2f}x | {spread} |")
     lines += [""]
     if ref != TARGETS_AGAINST:
         return lines
