@@ -833,13 +833,11 @@ def against_main(args):
     )
     for k in med["now"]:
         a, b = med["now"][k]["cpu_ms_median"], med["ref"][k]["cpu_ms_median"]
-        spread = " / ".join(
-            "{:.3f}-{:.3f}".format(
-                *(f(r[k]["cpu_ms_median"] for r in runs[side]) for f in (min, max))
-            )
-            for side in ("now", "ref")
-        )
-        print(f"{k:22s} {a:8.3f} {b:8.3f} {ratio[k]:8.2f}x  {spread}")
+        ranges = []
+        for side in ("now", "ref"):
+            values = [r[k]["cpu_ms_median"] for r in runs[side]]
+            ranges.append(f"{min(values):.3f}-{max(values):.3f}")
+        print(f"{k:22s} {a:8.3f} {b:8.3f} {ratio[k]:8.2f}x  {' / '.join(ranges)}")
     for k, t in results["targets_cpu_ms"].items():
         print(
             f"target {k}: {t['reached']:.3f} ms (<= {t['target']:g}) -> {'met' if t['met'] else 'NOT met'}"

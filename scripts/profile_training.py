@@ -91,26 +91,26 @@ def main(argv: list[str]) -> int:
     spent = {"step": [0, 0.0], "reset_one": [0, 0.0], "observe": [0, 0.0]}
     vec_spent = {"step_wait": [0, 0.0], "reset": [0, 0.0]}
     outside = [0.0]  # the core's seconds outside the VecEnv's calls
-    depth = [0]
+    depth = [0]  # VecEnv calls under way
     targets = [(DeploymentBatch, name, spent) for name in spent]
     targets += [(WingDeploySB3VecEnv, name, vec_spent) for name in vec_spent]
     originals = [(cls, name, getattr(cls, name)) for cls, name, _ in targets]
 
     def timed(inner, name, table):
-        core = table is spent
+        nest = 0 if table is spent else 1  # a VecEnv call encloses the core's calls it makes
 
         def call(self, *args, **kwargs):
-            depth[0] += not core
+            depth[0] += nest
             t0 = time.perf_counter()
             try:
                 return inner(self, *args, **kwargs)
             finally:
                 dt = time.perf_counter() - t0
-                depth[0] -= not core
+                depth[0] -= nest
                 row = table[name]
                 row[0] += 1
                 row[1] += dt
-                if core and depth[0] == 0:
+                if depth[0] == 0 and not nest:  # a core call that no VecEnv call encloses
                     outside[0] += dt
 
         return call

@@ -54,7 +54,7 @@ from deploy_env.physics.simulate import initial_state
 from deploy_env.physics.state import NU, NX, SPEED, STATE
 from deploy_env.physics.validity import (
     NVB,
-    VB,
+    bounds_in_wind,
     launch_bounds,
     state_is_physical,
     wind_speed_bound,
@@ -253,7 +253,7 @@ def _start_episode(i, fbuf, ibuf, x0, met0, launch, wind_speed, rigid):
     launch state ``x0``, wings free and the transmission disengaged, the metrics ``met0``, time,
     steps, the reward's memory and the assembly cache zero (new parameters and wind: nothing
     cached holds), the validity bounds of ``launch`` (``validity.launch_bounds``) in winds up to
-    ``wind_speed`` (``validity.with_wind``), and then the fold-back stops made consistent."""
+    ``wind_speed`` (``validity.bounds_in_wind``), and then the fold-back stops made consistent."""
     X, MODE, MET, T, P, W, DT, SCHED, K, prev, steps, NOISE, O, CACHE, VBND, out = _kernel_arrays(
         fbuf, ibuf
     )
@@ -266,8 +266,7 @@ def _start_episode(i, fbuf, ibuf, x0, met0, launch, wind_speed, rigid):
     steps[i] = 0
     prev[i, :] = 0.0
     CACHE[i, :] = 0.0
-    VBND[i, :] = launch
-    VBND[i, VB.V_REF] = launch[VB.V_REF] + 2.0 * wind_speed + 1.0
+    bounds_in_wind(launch, wind_speed, VBND[i])
     resolve_contacts(X[i], 0.0, P[i], W[i], MODE[i], rigid, MET[i], CACHE[i])
 
 

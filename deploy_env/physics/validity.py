@@ -61,6 +61,7 @@ __all__ = [
     "validity_bounds",
     "launch_bounds",
     "with_wind",
+    "bounds_in_wind",
     "state_is_physical",
     "invalid_reason",
     "wind_speed_bound",
@@ -154,9 +155,16 @@ def validity_bounds(params, x0: np.ndarray, wind_speed: float) -> np.ndarray:
 def with_wind(launch: np.ndarray, wind_speed: float) -> np.ndarray:
     """The bounds vector of a deployment in winds no faster than ``wind_speed`` m/s, from its
     ``launch_bounds`` (not changed): only the reference airspeed depends on the wind."""
-    B = launch.copy()
-    B[VB.V_REF] = float(launch[VB.V_REF]) + 2.0 * float(wind_speed) + 1.0
+    B = np.empty(NVB)
+    bounds_in_wind(np.asarray(launch, dtype=float), float(wind_speed), B)
     return B
+
+
+@njit(cache=True, inline="always")
+def bounds_in_wind(launch, wind_speed, out):
+    """:func:`with_wind` into ``out`` (compiled: a batch's reset writes its row with it)."""
+    out[:] = launch
+    out[VB.V_REF] = launch[VB.V_REF] + 2.0 * wind_speed + 1.0
 
 
 def launch_bounds(params, x0: np.ndarray) -> np.ndarray:
