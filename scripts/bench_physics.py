@@ -739,13 +739,14 @@ def elastic_frequencies():
 
 
 # ----------------------------------------------------------------------------- term costs
-TERM_SWITCHES = (  # (label, {packed parameter: value}): each row one more term off
+TERM_SWITCHES = (  # (label, {AircraftParams field: value}): each row one more term off
     ("full model", {}),
-    ("leeward wake off (ratio 1)", {"WAKE_RATIO": 1.0}),
-    ("body flow field off", {"BODY_FLOW": 0.0}),
-    ("body flow and Munk loads off", {"BODY_FLOW": 0.0, "MUNK": 0.0}),
-    ("aerodynamics off", {"AERO_ON": 0.0}),
+    ("leeward wake off (ratio 1)", {"crossflow_wake_velocity_ratio": 1.0}),
+    ("body flow field off", {"body_flow_field": False}),
+    ("body flow and Munk loads off", {"body_flow_field": False, "munk_k2_minus_k1": 0.0}),
+    ("aerodynamics off", {"aerodynamics": False}),
 )
+WHOLE_TERM_ROWS = 4  # the rows that still deploy (without aerodynamics no wing locks)
 
 
 def term_costs(quick: bool) -> dict:
@@ -755,8 +756,6 @@ def term_costs(quick: bool) -> dict:
     import subprocess
     import tempfile
 
-    from deploy_env.physics.params import PARAM
-
     p = AircraftParams()
     W = wind_vector(mean=(0.0, 10.0, 0.0))
     r = simulate(p, Schedule.fixed_gamma(70.0), wind=(0.0, 10.0, 0.0), t_final=0.3)
@@ -764,9 +763,7 @@ def term_costs(quick: bool) -> dict:
     reps = 40 if quick else 200
     rows = {}
     for label, switches in TERM_SWITCHES:
-        P = p.pack()
-        for name, value in switches.items():
-            P[getattr(PARAM, name)] = value
+        P = p.replace(**switches).pack()
         _loop_mass_forces(X, P, W, 2)
         best = math.inf
         for _ in range(7):
@@ -791,6 +788,72 @@ def term_costs(quick: bool) -> dict:
         "term_differences_us": parts,
         "n_states": int(X.shape[0]),
         "assemblies_per_env_step": counts,
+    }
+
+
+def term_costs_whole(quick: bool) -> dict:
+    """What each term costs whole deployments and the vector env's step: the first
+    ``WHOLE_TERM_ROWS`` rows of ``TERM_SWITCHES`` (each one more term off, so each row is
+    another model, with trajectories of its own), one process, the rows interleaved in every
+    round; medians over the rounds.  Per row: ``simulate`` from launch to both wings locked
+    (gamma 70, 13 m/s sidewind, rigid and k = 500: CPU ms) and ``WingDeployVectorEnv`` at
+    N = 256, serial kernel, random actions, resets included (CPU us per env-step)."""
+    from deploy_env.envs.vector import WingDeployVectorEnv
+
+    rounds, reps, steps = (3, 5, 20) if quick else (8, 15, 40)
+    schedule, wind = Schedule.fixed_gamma(70.0), (0.0, 13.0, 0.0)
+    rng = np.random.default_rng(0)
+    actions = rng.integers(0, 2, (64, 256))
+
+    def deployment(params):
+        def run():
+            c0 = time.process_time()
+            for _ in range(reps):
+                simulate(params, schedule, wind=wind)
+            return 1e3 * (time.process_time() - c0) / reps
+
+        return run
+
+    def vector(params):
+        envs = WingDeployVectorEnv(num_envs=256, params=params)
+        envs.reset(seed=0)
+
+        def run():
+            c0 = time.process_time()
+            for i in range(steps):
+                envs.step(actions[i % len(actions)])
+            return 1e6 * (time.process_time() - c0) / (steps * 256)
+
+        return run
+
+    cases = {}
+    for label, switches in TERM_SWITCHES[:WHOLE_TERM_ROWS]:
+        rigid = AircraftParams(**switches)
+        cases[label] = {
+            "rigid_gamma70_sw13_ms": deployment(rigid),
+            "k500_gamma70_sw13_ms": deployment(rigid.replace(wing_stiffness=K_ELASTIC)),
+            "vector256_serial_us_per_env_step": vector(rigid),
+        }
+    for row in cases.values():  # compile, load, fill the caches
+        for run in row.values():
+            run()
+    samples = {label: {key: [] for key in row} for label, row in cases.items()}
+    for _ in range(rounds):
+        for label, row in cases.items():
+            for key, run in row.items():
+                samples[label][key].append(run())
+    return {
+        "rounds": rounds,
+        "deployments_per_round": reps,
+        "vector_steps_per_round": steps,
+        "median": {
+            label: {key: statistics.median(v) for key, v in row.items()}
+            for label, row in samples.items()
+        },
+        "range": {
+            label: {key: [min(v), max(v)] for key, v in row.items()}
+            for label, row in samples.items()
+        },
     }
 
 
@@ -910,6 +973,16 @@ def main(args):
     print("\nOne assembly of M and f (compiled, us per state; each row one more term off):")
     for label, us in terms["mass_forces_us"].items():
         print(f"  {label:32s} {us:6.2f}")
+    terms["whole"] = whole = term_costs_whole(args.quick)
+    print(
+        "\nWhole deployments (gamma 70, 13 m/s; CPU ms) and the vector env's step (N = 256, "
+        "serial, random actions; CPU us per env-step), each row one more term off:"
+    )
+    for label, row in whole["median"].items():
+        print(
+            f"  {label:32s} rigid {row['rigid_gamma70_sw13_ms']:6.3f}  k500 "
+            f"{row['k500_gamma70_sw13_ms']:6.3f}  vector {row['vector256_serial_us_per_env_step']:6.2f}"
+        )
     for pol, row in terms["assemblies_per_env_step"].items():
         print(f"Assemblies per env step, {pol} actions: {row['total_per_step']:.2f}")
         for label, v in row["per_step"].items():

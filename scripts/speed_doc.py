@@ -172,6 +172,40 @@ def terms_section() -> list[str]:
         lines.append(f"| {k} | " + " | ".join(f"{v:.2f}" for v in vals) + " |")
     tot = [t["assemblies_per_env_step"][p]["total_per_step"] for p in pols]
     lines.append("| **all** | " + " | ".join(f"**{v:.2f}**" for v in tot) + " |")
+    return lines + [""] + _whole_terms(t.get("whole"))
+
+
+def _whole_terms(whole: dict | None) -> list[str]:
+    """The terms' cost of whole deployments and of the vector env's step, against the two
+    targets that the physics decides (k = 500 deployment, the vector env at N = 256)."""
+    if whole is None:
+        return []
+    lines = [
+        "What the terms cost whole (the same command; one process, the rows interleaved in each "
+        f"of {whole['rounds']} rounds, medians; CPU time): `simulate` from launch to both "
+        f"wings locked (gamma 70, 13 m/s sidewind, {whole['deployments_per_round']} per round) "
+        "and the vector env's step (N = 256, serial kernel, random actions, resets included, "
+        f"{whole['vector_steps_per_round']} steps per round). Each row is another model, with "
+        "trajectories of its own: the rows say what a term costs, not a speed-up on offer.",
+        "",
+        "| model | rigid deployment (ms) | k = 500 deployment (ms) | vector env N = 256 "
+        "(us per env-step) |",
+        "|---|---:|---:|---:|",
+    ]
+    for label, row in whole["median"].items():
+        lines.append(
+            f"| {label} | {row['rigid_gamma70_sw13_ms']:.3f} | {row['k500_gamma70_sw13_ms']:.3f} "
+            f"| {row['vector256_serial_us_per_env_step']:.2f} |"
+        )
+    ref = _load(f"bench_env_vs_{TARGETS_AGAINST}.json")
+    if ref is not None:
+        rate = ref["median_steps_per_cpu_s"]["ref"]["vector_256_serial"]
+        lines += [
+            "",
+            "The targets in these units: k = 500 at most 3 ms; the vector env at N = 256 at "
+            f"least 1.5x the version before the full model, which ran {rate:,.0f} env-steps per "
+            f"CPU second in its table above: at most {1e6 / (1.5 * rate):.1f} us per env-step.",
+        ]
     return lines + [""]
 
 

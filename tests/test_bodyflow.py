@@ -192,3 +192,72 @@ def test_launch_elevation_pitches_the_launch_state_with_the_velocity_along_the_a
 def test_bad_values_name_the_field_and_its_range(field, value, allowed):
     with pytest.raises(ValueError, match=field + ".*" + allowed):
         AircraftParams(**{field: value})
+
+
+def _reference_perturbation(params, point, v, w, wind):
+    """The cross-flow perturbation written out as docs/MODEL.md 2.4 states it: the kept
+    tangential part, then the wake's reduction with the full product of its three logistic
+    edges (every edge evaluated), applied where that product exceeds 1e-12."""
+    xs, ys, zs = point
+    radius, half_length = A, HALF
+    ratio = params.crossflow_wake_velocity_ratio
+    wake_len = params.crossflow_wake_length * params.fuselage_diameter
+    ux = wind[0] - v[0]
+    uy = wind[1] - (v[1] + w[2] * xs)
+    uz = wind[2] - (v[2] - w[1] * xs)
+    r2, a2 = ys * ys + zs * zs, radius * radius
+    t = (r2 - a2) / (0.02 * a2)
+    soft = t if t >= 37.0 else (t + math.log1p(math.exp(-t)) if t > 0 else math.log1p(math.exp(t)))
+    k = a2 / (a2 + 0.02 * a2 * soft)
+    ut = (-zs * uy + ys * uz) / r2
+    dy, dz = -k * ut * zs, k * ut * ys
+    un = math.sqrt(uy * uy + uz * uz)
+    down = (ys * uy + zs * uz) / un
+    lateral = abs(ys * uz - zs * uy) / un
+    edge = 0.03 * radius
+
+    def logistic(s):
+        return 0.0 if s < -50.0 else (1.0 if s >= 37.0 else 1.0 / (1.0 + math.exp(-s)))
+
+    inside = logistic(down / edge) * logistic((wake_len - down) / (2.0 * edge))
+    inside *= logistic((radius - lateral) / edge)
+    if inside > 1e-12:
+        lead = half_length - xs if ux <= 0.0 else xs + half_length
+        travel, aux = max(lead, 0.0) * un, abs(ux) * 2.0 * radius
+        develop = 1.0 if travel >= 50.0 * aux else 1.0 - math.exp(-travel / aux)
+        c = (1.0 - ratio) * inside * develop
+        dy, dz = dy - c * (uy + dy), dz - c * (uz + dz)
+    return dy, dz
+
+
+def test_the_wake_edges_skipped_below_the_floor_change_nothing():
+    """The strip loop skips the wake's remaining edges once one edge alone lies below the
+    floor (t < -28); on points swept across every edge's transition (behind, at the wake's end,
+    beside it, and where an edge is small but not zero), the result is the full product's to
+    the last bit."""
+    rng = np.random.default_rng(7)
+    V, beta = 30.0, math.radians(25.0)
+    v = np.array([V * math.cos(beta), V * math.sin(beta), 1.5])
+    w = np.array([0.3, -0.8, 1.1])
+    edge = 0.03 * A
+    wake_len = P0.crossflow_wake_length * P0.fuselage_diameter
+    n, skipped, reduced = 0, 0, 0
+    for down in np.concatenate(
+        [np.linspace(-60, 40, 41) * edge, wake_len + np.linspace(-80, 120, 41) * edge]
+    ):
+        for lateral in np.concatenate([np.linspace(-60, 40, 21) * edge + A, [0.2 * A, -0.5 * A]]):
+            xs = float(rng.uniform(-HALF, HALF))
+            uy = -(v[1] + w[2] * xs)
+            uz = -(v[2] - w[1] * xs)
+            un = math.hypot(uy, uz)
+            e, lat = (uy / un, uz / un), (-uz / un, uy / un)  # along and across U
+            ys = float(down * e[0] + lateral * lat[0])
+            zs = float(down * e[1] + lateral * lat[1])
+            got = _perturbation(P0, (xs, ys, zs), v, w)
+            want = _reference_perturbation(P0, (xs, ys, zs), v, w, (0.0, 0.0, 0.0))
+            assert got == want, (xs, ys, zs, got, want)
+            t = (down / edge, (wake_len - down) / (2 * edge), (A - abs(lateral)) / edge)
+            skipped += min(t) < -28.0 and min(t) >= -50.0
+            reduced += min(t) >= -28.0
+            n += 1
+    assert skipped > 50 and reduced > 50, (n, skipped, reduced)

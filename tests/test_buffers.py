@@ -72,3 +72,42 @@ def test_views_rebuild_the_arrays_from_the_buffers_alone():
         assert v.dtype == a.dtype and v.shape == a.shape and np.array_equal(v, a)
         assert np.shares_memory(v, fcopy if a.dtype == np.float64 else icopy)
         assert not np.shares_memory(v, fbuf) and not np.shares_memory(v, ibuf)
+
+
+_TRAJECTORY = """
+import json, sys
+import numpy as np
+from deploy_env.envs.wing_deploy import WingDeployEnv
+env = WingDeployEnv()
+obs, _ = env.reset(seed=3)
+rng = np.random.default_rng(1)
+out = [obs.tolist()]
+for _ in range(60):
+    obs, reward, terminated, truncated, _ = env.step(int(rng.integers(2)))
+    out.append(obs.tolist() + [reward, terminated, truncated] + env.state.tolist())
+    if terminated or truncated:
+        obs, _ = env.reset()
+        out.append(obs.tolist())
+print(json.dumps(out))
+"""
+
+
+def test_the_env_runs_as_plain_python_with_the_compiled_trajectory():
+    """With NUMBA_DISABLE_JIT=1 the kernels run as plain Python (scripts/bench_physics.py
+    counts the assemblies by caller that way): the buffers' views are slices there, and the
+    trajectory is the compiled one, bit for bit."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    def run(disable_jit: str) -> list:
+        env = dict(os.environ, NUMBA_DISABLE_JIT=disable_jit)
+        done = subprocess.run(
+            [sys.executable, "-c", _TRAJECTORY], env=env, capture_output=True, text=True
+        )
+        assert done.returncode == 0, done.stderr[-2000:]
+        return json.loads(done.stdout)
+
+    compiled, plain = run("0"), run("1")
+    assert len(compiled) > 60 and plain == compiled

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 from numba import carray, njit, types
-from numba.extending import intrinsic
+from numba.extending import intrinsic, overload
 
 __all__ = ["pack", "views", "flat", "rows", "cube"]
 
@@ -69,23 +69,35 @@ def _data(typingctx, arr):
     return sig, codegen
 
 
+def _view(buf, at, shape):
+    """``buf[at:]`` as a C-contiguous array of ``shape``: compiled, a ``carray`` over its
+    memory (the overload below); as plain Python (``NUMBA_DISABLE_JIT=1``, e.g. to count calls),
+    the same view by slicing."""
+    return buf[at : at + int(np.prod(shape))].reshape(shape)
+
+
+@overload(_view, inline="always")
+def _view_compiled(buf, at, shape):
+    def view(buf, at, shape):
+        return carray(_data(buf[at:]), shape)
+
+    return view
+
+
 @njit(cache=True, inline="always")
 def flat(buf, layout, k):
     """Array k (1-D) of the layout, a view of ``buf``."""
-    at = layout[SLOT * k]
-    return carray(_data(buf[at:]), (layout[SLOT * k + 3],))
+    return _view(buf, layout[SLOT * k], (layout[SLOT * k + 3],))
 
 
 @njit(cache=True, inline="always")
 def rows(buf, layout, k):
     """Array k (2-D) of the layout, a view of ``buf``."""
-    at = layout[SLOT * k]
-    return carray(_data(buf[at:]), (layout[SLOT * k + 3], layout[SLOT * k + 4]))
+    return _view(buf, layout[SLOT * k], (layout[SLOT * k + 3], layout[SLOT * k + 4]))
 
 
 @njit(cache=True, inline="always")
 def cube(buf, layout, k):
     """Array k (3-D) of the layout, a view of ``buf``."""
-    at = layout[SLOT * k]
     shape = (layout[SLOT * k + 3], layout[SLOT * k + 4], layout[SLOT * k + 5])
-    return carray(_data(buf[at:]), shape)
+    return _view(buf, layout[SLOT * k], shape)

@@ -20,6 +20,9 @@ WAKE_EDGE = 0.03  # width of the wake's edges (the separated shear layers), in b
 # the edges and the smooth maximum are exactly 1 and t there without calling exp (no number
 # changes; most strips lie far outside the body and its wake)
 SATURATED = 37.0
+WAKE_FLOOR = 1e-12  # the wake's edges' product below which the strip is outside the wake
+# an edge below WAKE_FLOOR on its own: 1 / (1 + exp(28)) = 6.9e-13, and the edge rises with t
+EDGE_BELOW_FLOOR = -28.0
 
 
 @njit(cache=True, inline="always")
@@ -96,13 +99,21 @@ def crossflow_perturbation_at(
     if ratio < 1.0 and u2 > 0.0:
         un = math.sqrt(u2)
         down = (ys * uy + zs * uz) / un  # along the cross-flow, from the axis
-        lateral = abs(ys * uz - zs * uy) / un
         edge = WAKE_EDGE * radius
-        inside = _logistic(down / edge)  # (a product of edges >= 0: once 0, it stays 0)
-        if inside > 0.0:
-            inside *= _logistic((wake_len - down) / (2.0 * edge))
-            inside *= _logistic((radius - lateral) / edge)
-        if inside > 1e-12:
+        # the wake's three edges; their product is applied only above WAKE_FLOOR, and each
+        # factor lies in [0, 1], so one edge below it (t < EDGE_BELOW_FLOOR) settles the
+        # strip without an exp: the same result as the full product
+        t_behind = down / edge
+        inside = 0.0
+        if t_behind >= EDGE_BELOW_FLOOR:
+            t_before_end = (wake_len - down) / (2.0 * edge)
+            if t_before_end >= EDGE_BELOW_FLOOR:
+                lateral = abs(ys * uz - zs * uy) / un
+                t_beside = (radius - lateral) / edge
+                if t_beside >= EDGE_BELOW_FLOOR:
+                    inside = _logistic(t_behind) * _logistic(t_before_end)
+                    inside *= _logistic(t_beside)
+        if inside > WAKE_FLOOR:
             lead = half_length - xs if ux <= 0.0 else xs + half_length
             travel = max(lead, 0.0) * un
             aux = abs(ux) * 2.0 * radius
