@@ -14,6 +14,10 @@ Measures, after a warm-up that triggers (or loads) the numba compilation:
   records every 1 ms and so steps at most 1 ms); targets (a): <= 3 ms rigid, <= 10 ms k = 500;
 * where the time of (a) goes: RHS evaluations (M and f, constrained solve, the rest), event
   functions at step ends, and event location and application (the remainder);
+* what each term of the model costs (each row one more term off: the leeward wake, the body
+  flow field, the Munk loads, the aerodynamics): one assembly of M and f, and whole
+  deployments and the vector env's step (``term_costs_whole``); the assemblies per env step by
+  what asks for them (counted with the kernels run as plain Python);
 * the accuracy of RK4 at ``default_substep`` (stepped per 5 ms like the environment) against the
   DOP853 reference over a sweep of winds, gammas, both configurations, rigid and k = 500: lock
   times, lock impulses, peak roll (targets 1e-4 s, 0.5 %, 0.1 deg); the convergence order; the

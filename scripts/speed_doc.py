@@ -39,6 +39,7 @@ REFS = {  # the versions compared with, as the tables name them
     "a19ae6b": "the step kernel before its small functions were inlined",
     "51ec8ff": "the code before the info row, the kernel's buffers and the compiled record loop",
     "c375fc5": "the resets before their launch was kept",
+    "cf51d2c": "the wake's edges before they stopped at the floor",
 }
 TARGETS_AGAINST = (
     "b0f80f7"  # the speed targets are stated against the version before the full model
@@ -137,6 +138,44 @@ def physics_section(ref: str) -> list[str]:
     for k, t in doc["targets_cpu_ms"].items():
         lines.append(
             f"* {k.replace('_', ', ')} <= {t['target']:g} ms: {t['reached']:.3f} ms, {'met' if t['met'] else '**not met**'}"
+        )
+    return lines + [""]
+
+
+INTERLEAVED_CASES = (
+    ("single_env_random_us", "single env, random actions (us per step)"),
+    ("vector_256_serial_us_per_env_step", "vector env N = 256, serial kernel (us per env-step)"),
+    ("rigid_gamma70_sw13_ms", "rigid deployment, gamma 70, 13 m/s (ms)"),
+    ("k500_gamma70_sw13_ms", "k = 500 deployment, gamma 70, 13 m/s (ms)"),
+    ("cartpole_us_control", "CartPole-v1 against itself: the method's noise (us per step)"),
+)
+
+
+def interleaved_section(ref: str) -> list[str]:
+    doc = _load(f"bench_interleaved_vs_{ref}.json")
+    if doc is None:
+        return []
+    name = REFS[ref]
+    lines = [
+        f"### In one process against {name}",
+        "",
+        f"`python scripts/bench_interleaved.py --against {ref} --pairs {doc['pairs']} --out "
+        f"results/speed/bench_interleaved_vs_{ref}.json`: both versions imported in one "
+        f"process ({name} as a renamed copy), each of {doc['pairs']} pairs timing one chunk of "
+        "every case in both, in alternating order; CPU time, medians over the pairs; the "
+        f"speed-up is {ref}'s time over this version's, per pair ({_load_text(doc)}).",
+        "",
+        f"| case | this version | {name} | speed-up | pairs' range |",
+        "|---|---:|---:|---:|---:|",
+    ]
+    for key, label in INTERLEAVED_CASES:
+        row = doc["summary"].get(key)
+        if row is None:
+            continue
+        lo, hi = row["speedup_range"]
+        lines.append(
+            f"| {label} | {row['now_median']:.3f} | {row['ref_median']:.3f} | "
+            f"{row['speedup_median']:.3f}x | {lo:.2f}-{hi:.2f} |"
         )
     return lines + [""]
 
@@ -297,6 +336,8 @@ def page() -> str:
         lines += env_section(ref)
     for ref in REFS:
         lines += physics_section(ref)
+    for ref in REFS:
+        lines += interleaved_section(ref)
     lines += terms_section()
     lines += step_section()
     lines += training_section()

@@ -128,6 +128,24 @@ BAD_INPUT_CASES = [
         r"/dev/null: is a character device",
     ),
     (
+        "bench_interleaved --pairs 1",
+        _script("bench_interleaved", "--against", "HEAD", "--pairs", "1"),
+        CommandError,
+        r"--pairs: must be an integer in \[2, 1000\]",
+    ),
+    (
+        "bench_interleaved --against nowhere",
+        _script("bench_interleaved", "--against", "no/such/checkout"),
+        CommandError,
+        r"--against no/such/checkout: neither a directory nor a git revision",
+    ),
+    (
+        "bench_interleaved --out a device",
+        _script("bench_interleaved", "--against", "HEAD", "--out", "/dev/null"),
+        CommandError,
+        r"/dev/null: is a character device",
+    ),
+    (
         "soak --steps 0",
         _script("soak", "--steps", "0"),
         CommandError,
@@ -181,6 +199,7 @@ def test_bad_argument_is_one_line_exit_2(what, call, exc, pattern):
         (*FIGURES, "--help"),
         (SCRIPTS / "bench_env.py", "--help"),
         (SCRIPTS / "bench_physics.py", "--help"),
+        (SCRIPTS / "bench_interleaved.py", "--help"),
         (SCRIPTS / "soak.py", "--help"),
         (SCRIPTS / "make_readme_picture.py", "--help"),
         (SCRIPTS / "bad_input_table.py", "--help"),
