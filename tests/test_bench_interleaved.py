@@ -2,21 +2,18 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import subprocess
 import sys
 from pathlib import Path
 
+from scripts_module import load_script
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def _script():
-    path = ROOT / "scripts" / "bench_interleaved.py"
-    spec = importlib.util.spec_from_file_location("bench_interleaved", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("bench_interleaved")
 
 
 def test_the_copy_renames_module_names_and_keeps_env_ids(tmp_path):

@@ -22,6 +22,7 @@ import tempfile
 from pathlib import Path
 
 import pytest
+from scripts_module import load_script
 
 from agents.benchmark import cli as benchmark_cli
 from agents.training import main as train_main
@@ -85,12 +86,7 @@ def headroom(*argv):
 
 def script(name, *argv):
     """Run scripts/<name>.py's main (scripts/ is no package: loaded from its file)."""
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location(f"script_{name}", ROOT / "scripts" / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    run_cli(mod.main, list(argv))
+    run_cli(load_script(name).main, list(argv))
 
 
 def experiment(name, *argv):

@@ -15,12 +15,11 @@ against DOP853 to 1e-9 s (~1e-11 s).
 
 from __future__ import annotations
 
-import importlib.util
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
+from scripts_module import load_script
 
 from deploy_env.physics.constraints import (
     FREE,
@@ -47,10 +46,7 @@ from deploy_env.physics.simulate import Schedule, initial_state, simulate
 from deploy_env.physics.state import NU, NX, SPEED, STATE
 from deploy_env.wind.field import wind_vector
 
-_SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "make_transmission_fixture.py"
-_spec = importlib.util.spec_from_file_location("make_transmission_fixture", _SCRIPT)
-fixture = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(fixture)
+fixture = load_script("make_transmission_fixture")
 
 RIGID = math.inf
 K_ELASTIC = 500.0

@@ -6,23 +6,18 @@ newcomer's order."""
 from __future__ import annotations
 
 import glob
-import importlib.util
 import re
 from pathlib import Path
 
 import pytest
+from scripts_module import load_script
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 
 
 def _results_doc():
-    spec = importlib.util.spec_from_file_location(
-        "results_doc", ROOT / "scripts" / "results_doc.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("results_doc")
 
 
 def test_results_page_and_readme_block_are_generated_from_the_committed_results():

@@ -2,17 +2,15 @@
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
+
+from scripts_module import load_script
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def _speed_doc():
-    spec = importlib.util.spec_from_file_location("speed_doc", ROOT / "scripts" / "speed_doc.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("speed_doc")
 
 
 def test_speed_page_is_generated_from_the_committed_results():

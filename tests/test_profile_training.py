@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
 import pytest
+from scripts_module import load_script
 from test_train import FAST
 
 from deploy_env.envs.batch import DeploymentBatch
@@ -18,11 +18,7 @@ TINY = ["--timesteps", "512", "--eval-freq", "256", *FAST]
 
 
 def _script():
-    path = ROOT / "scripts" / "profile_training.py"
-    spec = importlib.util.spec_from_file_location("profile_training", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("profile_training")
 
 
 @pytest.mark.slow

@@ -5,12 +5,12 @@ the random-search fallback without optuna, and the study's files."""
 from __future__ import annotations
 
 import csv
-import importlib.util
 import sys
 from pathlib import Path
 
 import pytest
 import yaml
+from scripts_module import load_script
 
 from agents.policies.learned import ALGOS, ENV_ID
 from agents.training.hyperparams import check_hyperparams, load_hyperparams
@@ -18,14 +18,6 @@ from agents.training.tuning import params_hyperparams, sample, yaml_params
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = ["--timesteps", "256", "--n-envs", "2", "--reports", "2", "--val-episodes", "2"]
-
-
-def load_script(name: str):
-    path = ROOT / "scripts" / f"{name}.py"
-    spec = importlib.util.spec_from_file_location(f"{name}_script", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def load_tune():
