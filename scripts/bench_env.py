@@ -91,6 +91,20 @@ def timed(step, seconds: float, warmup: float, per_call: int = 1) -> dict:
     }
 
 
+def cpu_per_call(step, calls: int, per_call: int = 1):
+    """A closure that calls ``step()`` ``calls`` times and returns the CPU seconds per unit
+    (``per_call`` units per call: e.g. the sub-environments of a vector step): a fixed chunk,
+    for timing cases against each other in turn (``timed`` runs for a fixed time instead)."""
+
+    def run():
+        c0 = time.process_time()
+        for _ in range(calls):
+            step()
+        return (time.process_time() - c0) / (calls * per_call)
+
+    return run
+
+
 def single_env_stepper(env, policy: str, seed: int = 0):
     """A closure stepping ``env`` once (resetting at episode end) under ``policy``."""
     rng = np.random.default_rng(seed)

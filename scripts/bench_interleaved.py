@@ -31,11 +31,8 @@ import shutil
 import statistics
 import sys
 import tempfile
-import time
 import warnings
 from pathlib import Path
-
-import numpy as np
 
 from deploy_env import cli
 from deploy_env.files import atomic_write
@@ -76,6 +73,7 @@ def import_copy(package_dir: Path):
 def _version(package: str) -> dict:
     """The cases of one imported package (this checkout's or REF's), as closures that time one
     chunk and return CPU seconds per unit."""
+    import bench_env
     import gymnasium as gym
     from gymnasium.envs.registration import load_env_creator
 
@@ -83,44 +81,25 @@ def _version(package: str) -> dict:
     spec = gym.spec(module.ENV_ID)  # read at once: REF may register the same id
     single = load_env_creator(spec.entry_point)(**spec.kwargs)
     vector = load_env_creator(spec.vector_entry_point)(num_envs=256, **spec.kwargs)
-    rng = np.random.default_rng(0)
-    actions = rng.integers(0, 2, size=1 << 16).tolist()
-    batch_actions = [rng.integers(0, 2, size=256) for _ in range(64)]
-    single.reset(seed=0)
     vector.reset(seed=0)
-    state = {"k": 0}
-
-    def single_env(steps=3000):
-        k0 = state["k"]
-        c0 = time.process_time()
-        for k in range(k0, k0 + steps):
-            _, _, terminated, truncated, _ = single.step(actions[k & 0xFFFF])
-            if terminated or truncated:
-                single.reset()
-        state["k"] = k0 + steps
-        return (time.process_time() - c0) / steps
-
-    def vector_env(steps=20):
-        c0 = time.process_time()
-        for k in range(steps):
-            vector.step(batch_actions[k & 63])
-        return (time.process_time() - c0) / (steps * 256)
 
     def deployment(stiffness, reps):
         params = module.AircraftParams(wing_stiffness=stiffness)
         schedule = module.Schedule.fixed_gamma(70.0)
-
-        def run():
-            c0 = time.process_time()
-            for _ in range(reps):
-                module.simulate(params, schedule, wind=(0.0, 13.0, 0.0), record_interval=5e-3)
-            return (time.process_time() - c0) / reps
-
-        return run
+        wind = (0.0, 13.0, 0.0)
+        return bench_env.cpu_per_call(
+            lambda: module.simulate(params, schedule, wind=wind, record_interval=5e-3), reps
+        )
 
     cases = {
-        "single_env_random_us": (single_env, 1e6),
-        "vector_256_serial_us_per_env_step": (vector_env, 1e6),
+        "single_env_random_us": (
+            bench_env.cpu_per_call(bench_env.single_env_stepper(single, "random"), 3000),
+            1e6,
+        ),
+        "vector_256_serial_us_per_env_step": (
+            bench_env.cpu_per_call(bench_env.batch_stepper(vector, 256), 20, 256),
+            1e6,
+        ),
         "rigid_gamma70_sw13_ms": (deployment(float("inf"), 10), 1e3),
         "k500_gamma70_sw13_ms": (deployment(500.0, 4), 1e3),
     }
@@ -129,29 +108,14 @@ def _version(package: str) -> dict:
     return {"env_id": module.ENV_ID, "cases": cases}
 
 
-def _cartpole():
-    from gymnasium.envs.classic_control.cartpole import CartPoleEnv
-
-    env = CartPoleEnv()
-    env.reset(seed=0)
-    actions = np.random.default_rng(1).integers(0, 2, size=4096).tolist()
-
-    def run(steps=20000):
-        c0 = time.process_time()
-        for k in range(steps):
-            _, _, terminated, truncated, _ = env.step(actions[k & 4095])
-            if terminated or truncated:
-                env.reset()
-        return (time.process_time() - c0) / steps
-
-    return run
-
-
 def interleave(now: dict, ref: dict, pairs: int) -> dict:
     """Per case: every pair's (this version, REF) figures and REF / this version."""
-    cart = _cartpole()
+    import bench_env
+    from gymnasium.envs.classic_control.cartpole import CartPoleEnv
+
+    cart = bench_env.cpu_per_call(bench_env.single_env_stepper(CartPoleEnv(), "random"), 20000)
     cart()
-    cases = {**{k: (v, ref["cases"][k]) for k, v in now["cases"].items()}}
+    cases = {k: (v, ref["cases"][k]) for k, v in now["cases"].items()}
     cases["cartpole_us_control"] = ((cart, 1e6), (cart, 1e6))
     out = {key: {"now": [], "ref": [], "speedup": []} for key in cases}
     for p in range(pairs):

@@ -802,33 +802,22 @@ def term_costs_whole(quick: bool) -> dict:
     round; medians over the rounds.  Per row: ``simulate`` from launch to both wings locked
     (gamma 70, 13 m/s sidewind, rigid and k = 500: CPU ms) and ``WingDeployVectorEnv`` at
     N = 256, serial kernel, random actions, resets included (CPU us per env-step)."""
+    import bench_env
+
     from deploy_env.envs.vector import WingDeployVectorEnv
 
     rounds, reps, steps = (3, 5, 20) if quick else (8, 15, 40)
     schedule, wind = Schedule.fixed_gamma(70.0), (0.0, 13.0, 0.0)
-    rng = np.random.default_rng(0)
-    actions = rng.integers(0, 2, (64, 256))
 
-    def deployment(params):
-        def run():
-            c0 = time.process_time()
-            for _ in range(reps):
-                simulate(params, schedule, wind=wind)
-            return 1e3 * (time.process_time() - c0) / reps
+    def deployment(params):  # CPU ms
+        run = bench_env.cpu_per_call(lambda: simulate(params, schedule, wind=wind), reps)
+        return lambda: 1e3 * run()
 
-        return run
-
-    def vector(params):
+    def vector(params):  # CPU us per env-step
         envs = WingDeployVectorEnv(num_envs=256, params=params)
         envs.reset(seed=0)
-
-        def run():
-            c0 = time.process_time()
-            for i in range(steps):
-                envs.step(actions[i % len(actions)])
-            return 1e6 * (time.process_time() - c0) / (steps * 256)
-
-        return run
+        run = bench_env.cpu_per_call(bench_env.batch_stepper(envs, 256), steps, 256)
+        return lambda: 1e6 * run()
 
     cases = {}
     for label, switches in TERM_SWITCHES[:WHOLE_TERM_ROWS]:
