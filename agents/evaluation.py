@@ -24,6 +24,7 @@ from deploy_env.envs.batch import (
 )
 from deploy_env.envs.config import safety_steps
 from deploy_env.envs.episodes import step_episodes
+from deploy_env.seed_sequence import seed_generator
 
 FINAL_KEYS = tuple(k for k in FINAL_INFO_KEYS if k not in ("scenario", "release_deg"))
 """The keys of the environment's final info that an episode record keeps first: all of the
@@ -87,7 +88,7 @@ def evaluate(
             return
         s = scenarios[next_item]
         batch.reset_one(
-            slot, np.random.default_rng(int(s["seed"])), validate_options(scenario_options(s), cfg)
+            slot, seed_generator(int(s["seed"])), validate_options(scenario_options(s), cfg)
         )
         slot_item[slot] = next_item
         returns[slot] = 0.0

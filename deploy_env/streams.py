@@ -29,6 +29,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from deploy_env import seed_sequence
+
 __all__ = [
     "EpisodeStreams",
     "STREAM_TURBULENCE_NOISE",
@@ -61,5 +63,5 @@ class EpisodeStreams:
         self.entropy = int(rng.integers(0, 2**63))
 
     def generator(self, stream: int) -> np.random.Generator:
-        child = np.random.SeedSequence(self.entropy, spawn_key=(int(stream),))
-        return np.random.default_rng(child)
+        # default_rng(SeedSequence(entropy, spawn_key=(stream,))), draw for draw
+        return seed_sequence.seed_generator(self.entropy, int(stream))

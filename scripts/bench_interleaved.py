@@ -12,10 +12,13 @@ the same way (the same class both times) is the method's own noise: its speed-up
 that noise.
 
 Cases (CPU time, ``time.process_time``): the single env unwrapped with random actions, resets
-included; the vector env at N = 256, serial kernel, random actions; ``simulate`` from launch
+included; its ``reset()`` alone (the next episode of its generator: the default wind drawn and
+packed, the start written); the vector env at N = 256, serial kernel, random actions; ``simulate`` from launch
 to both wings locked at gamma 70 in a 13 m/s sidewind, rigid and k = 500.  Each version's env
 classes come from its own registration of its default task (``deploy_env.ENV_ID``), so REF may
-be any version with that public API.
+be any version with that public API; each version's registration is read before the next is
+imported (REF's registers the same ids over this version's), and a registration that is not
+the version's own is refused.
 
     python scripts/bench_interleaved.py --against REF [--pairs 20] [--out FILE]
 """
@@ -79,9 +82,18 @@ def _version(package: str) -> dict:
 
     module = importlib.import_module(package)
     spec = gym.spec(module.ENV_ID)  # read at once: REF may register the same id
+    for entry in (spec.entry_point, spec.vector_entry_point):
+        if not entry.startswith(f"{package}."):
+            raise RuntimeError(
+                f"{module.ENV_ID} is registered to {entry}, not to {package}: another "
+                "version registered the same id after it (read each version's spec before "
+                "the next version is imported)"
+            )
     single = load_env_creator(spec.entry_point)(**spec.kwargs)
     vector = load_env_creator(spec.vector_entry_point)(num_envs=256, **spec.kwargs)
     vector.reset(seed=0)
+    resetting = load_env_creator(spec.entry_point)(**spec.kwargs)
+    resetting.reset(seed=0)
 
     def deployment(stiffness, reps):
         params = module.AircraftParams(wing_stiffness=stiffness)
@@ -96,6 +108,7 @@ def _version(package: str) -> dict:
             bench_env.cpu_per_call(bench_env.single_env_stepper(single, "random"), 3000),
             1e6,
         ),
+        "single_env_reset_us": (bench_env.cpu_per_call(resetting.reset, 1000), 1e6),
         "vector_256_serial_us_per_env_step": (
             bench_env.cpu_per_call(bench_env.batch_stepper(vector, 256), 20, 256),
             1e6,
@@ -150,9 +163,9 @@ def main(args) -> int:
     warnings.filterwarnings("ignore", message=".*Overriding environment.*")
     load_start = sbs.loadavg()
     with sbs.checkout(args.against) as tree, tempfile.TemporaryDirectory() as tmp:
-        import_copy(renamed_copy(Path(tree), Path(tmp)))
         print(f"compiling or loading both versions (REF from {tree}) ...", flush=True)
-        now = _version("deploy_env")
+        now = _version("deploy_env")  # before REF's import registers its own env ids
+        import_copy(renamed_copy(Path(tree), Path(tmp)))
         ref = _version(REF_PACKAGE)
         print(f"{args.pairs} interleaved pairs ...", flush=True)
         samples = interleave(now, ref, args.pairs)

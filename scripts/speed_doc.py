@@ -40,6 +40,7 @@ REFS = {  # the versions compared with, as the tables name them
     "51ec8ff": "the code before the info row, the kernel's buffers and the compiled record loop",
     "c375fc5": "the resets before their launch was kept",
     "cf51d2c": "the wake's edges before they stopped at the floor",
+    "bd39b09": "the resets before their seeds were hashed compiled",
 }
 TARGETS_AGAINST = (
     "b0f80f7"  # the speed targets are stated against the version before the full model
@@ -144,6 +145,7 @@ def physics_section(ref: str) -> list[str]:
 
 INTERLEAVED_CASES = (
     ("single_env_random_us", "single env, random actions (us per step)"),
+    ("single_env_reset_us", "single env, reset alone (us per reset)"),
     ("vector_256_serial_us_per_env_step", "vector env N = 256, serial kernel (us per env-step)"),
     ("rigid_gamma70_sw13_ms", "rigid deployment, gamma 70, 13 m/s (ms)"),
     ("k500_gamma70_sw13_ms", "k = 500 deployment, gamma 70, 13 m/s (ms)"),

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -84,3 +85,43 @@ def test_this_checkout_renamed_imports_next_to_itself(tmp_path):
         "deploy_env.envs.wing_deploy:WingDeployEnv",
         "deploy_env_ref.envs.wing_deploy:WingDeployEnv",
     ]
+
+
+_OVERRIDDEN = """
+import importlib.util, sys, warnings
+from pathlib import Path
+warnings.filterwarnings("ignore", message=".*Overriding environment.*")
+spec = importlib.util.spec_from_file_location("bench_interleaved", sys.argv[2])
+script = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(script)
+script.import_copy(Path(sys.argv[1]) / "deploy_env_ref")
+try:
+    script._version("deploy_env")
+except RuntimeError as e:
+    print("refused:", e)
+"""
+
+
+def test_a_version_whose_env_id_another_registered_over_is_refused(tmp_path):
+    """Once REF's copy registers the same env ids, this version's spec names REF's classes:
+    timing it would time REF twice, so the script refuses (and reads this version's spec
+    before it imports REF)."""
+    dest = tmp_path / "copy"
+    _script().renamed_copy(ROOT, dest)
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            _OVERRIDDEN,
+            str(dest),
+            str(ROOT / "scripts" / "bench_interleaved.py"),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        env={**os.environ, "PYTHONPATH": str(ROOT / "scripts")},  # bench_env, which it imports
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "refused: deploy_env/WingDeploy-v2 is registered to deploy_env_ref.envs" in done.stdout
+    order = Path(ROOT / "scripts" / "bench_interleaved.py").read_text()
+    assert order.index('now = _version("deploy_env")') < order.index("import_copy(renamed_copy(")

@@ -24,6 +24,7 @@ from agents.scenarios.seeds import (
     range_of,
 )
 from agents.training import cli, run
+from deploy_env import seed_sequence
 
 
 def test_ranges_are_disjoint():
@@ -145,13 +146,23 @@ def test_every_pool_of_the_code_draws_from_its_declared_range():
 def test_no_seed_range_is_written_outside_seeds_py():
     """A seed-sized integer (1e8 up to the user range's end) is written in no module but
     seeds.py: every range and pool is taken from there (floats like the 1e9 'never' are no
-    seeds)."""
+    seeds).  The seed hash's constants (``deploy_env/seed_sequence.py``'s ``_INIT_*``,
+    ``_MULT_*`` and ``_MIX_MULT_*``, NumPy's SeedSequence's) are multipliers, not seeds."""
+    hash_constants = {
+        v
+        for k, v in vars(seed_sequence).items()
+        if k.startswith(("_INIT_", "_MULT_", "_MIX_MULT_"))
+    }
+    assert len(hash_constants) == 6
     found = []
     for path in SOURCES:
         if path == ROOT / "agents" / "scenarios" / "seeds.py":
             continue
+        allowed = hash_constants if path.name == "seed_sequence.py" else set()
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.Constant) and type(node.value) is int:
+                if node.value in allowed:
+                    continue
                 if 10**8 <= abs(node.value) <= SEED_RANGES["user"][1]:
                     found.append(f"{path.relative_to(ROOT)}:{node.lineno} {node.value}")
     assert not found, found

@@ -379,6 +379,34 @@ def test_build_wind_validation():
         build_wind({"wind": [0, 0, 0], "turbulence": {"w20": 5, "altitude": 0.5}}, rng, 1, 0.01, 25)
 
 
+@pytest.mark.parametrize("gust, turbulence", [(False, False), (True, False), (True, True)])
+def test_build_wind_into_out_is_the_new_array(gust, turbulence):
+    """``out=`` (a batch's row, garbage before) gets what a new array gets, and is returned."""
+    scen = WindDistribution(gust=gust, turbulence=turbulence).sample(np.random.default_rng(5))
+    new = build_wind(scen, np.random.default_rng(6), 1.0, 0.01, 25.0)
+    out = np.full(wind_width(1.0, 0.01), 1e6)
+    got = build_wind(scen, np.random.default_rng(6), 1.0, 0.01, 25.0, out)
+    assert got is out
+    np.testing.assert_array_equal(out, new)
+
+
+def test_build_wind_refuses_a_wrong_out_and_a_bad_wind_leaves_out_alone():
+    scen = {"wind": [1.0, 0.0, 0.0]}
+    rng = np.random.default_rng(0)
+    n = wind_width(1.0, 0.01)
+    for out in (np.zeros(n - 1), np.zeros((1, n)), np.zeros(n, dtype=np.float32)):
+        with pytest.raises(ValueError, match=rf"out must be a float64 array of shape \({n},\)"):
+            build_wind(scen, rng, 1.0, 0.01, 25.0, out)
+    out = np.full(n, 7.0)
+    for bad in (
+        {"wind": [0.0, 70.0, 0.0]},
+        {"wind": [0, 0, 0], "turbulence": {"w20": 5, "altitude": 0.5}},
+    ):
+        with pytest.raises(ValueError):
+            build_wind(bad, rng, 1.0, 0.01, 25.0, out)
+        np.testing.assert_array_equal(out, 7.0)
+
+
 # ---- gust_spec and validate_wind_vector --------------------------------------------------------
 
 

@@ -44,6 +44,7 @@ from deploy_env import checks
 from deploy_env.envs.config import TaskConfig, validate_options
 from deploy_env.envs.sources import DISTRIBUTION, ScenarioSource
 from deploy_env.envs.streams import EpisodeStreams
+from deploy_env.seed_sequence import seed_generator
 
 __all__ = ["CornerMixture", "FailureReplay", "FixedPool", "SOURCES"]
 
@@ -181,7 +182,7 @@ class FixedPool(ScenarioSource):
     def streams(self, slot, rng):
         j = int(EpisodeStreams(rng).generator(self.stream).integers(len(self.scenarios)))
         self.current[int(slot)] = j
-        return EpisodeStreams(np.random.default_rng(int(self.scenarios[j]["seed"])))
+        return EpisodeStreams(seed_generator(int(self.scenarios[j]["seed"])))
 
     def scenario(self, slot, streams, config: TaskConfig):
         s = self.scenarios[self.current[int(slot)]]

@@ -50,6 +50,7 @@ from deploy_env.physics.integrator import (
     set_transmission,
 )
 from deploy_env.physics.kinematics import euler_321
+from deploy_env.physics.params import AircraftParams
 from deploy_env.physics.simulate import initial_state
 from deploy_env.physics.state import NU, NX, SPEED, STATE
 from deploy_env.physics.validity import (
@@ -403,6 +404,14 @@ class DeploymentBatch:
             setattr(self, name, view)
         self._buffers = (fbuf, ibuf)
         self._launches: dict = {}  # (params, launch speed) -> (x0, launch bounds): _launch
+        self._last_launch: tuple = (None, None, None)  # (params, launch speed, launch)
+        self._base_DT = default_substep(config.params)
+        self._base_quantities = {  # an episode's quantities unless drawn or given
+            "launch_speed": config.launch_speed,
+            "air_density": config.params.air_density,
+            "spring_preload": config.params.spring_preload,
+            "stiffness": config.params.wing_stiffness,
+        }
 
     # ---- reset
     def reset_one(self, i: int, rng: np.random.Generator, options: dict) -> None:
@@ -410,21 +419,48 @@ class DeploymentBatch:
         # one draw from rng (each random part has its own child stream), the winds from the
         # source (by default the config's distribution: cfg.wind.sample(streams))
         streams, scen = self.source.episode(i, rng, cfg)
+        if cfg.randomize or options:
+            quantities, params = self._episode_params(i, streams, options)
+            for name in ("wind", "gust", "turbulence"):
+                if name in options:
+                    scen[name] = options[name]
+        else:  # the config's own quantities (most resets)
+            quantities, params = self._base_quantities, cfg.params
+            self.P[i] = self.base_P
+            self.DT[i] = self._base_DT
+        if self.noisy:
+            noise = self.NOISE[i]
+            streams.generator(STREAM_SENSOR_NOISE).standard_normal(out=noise)
+            noise *= self._noise_std
+        v0 = quantities["launch_speed"]
+        W = self.W[i]
+        build_wind(
+            scen, streams, cfg.deadline + 2 * cfg.control_dt, cfg.turbulence_dt, max(v0, 1.0), W
+        )
+        x0, launch = self._launch(params, v0)
+        fbuf, ibuf = self._buffers
+        _start_episode(i, fbuf, ibuf, x0, _MET0, launch, wind_speed_bound(W), params.rigid)
+        scen = dict(scen)
+        scen.update(
+            launch_speed=v0,
+            air_density=quantities["air_density"],
+            spring_preload=quantities["spring_preload"],
+            stiffness="rigid" if math.isinf(quantities["stiffness"]) else quantities["stiffness"],
+        )
+        self.scenarios[i] = {k: scen[k] for k in SCENARIO_KEYS}
+
+    def _episode_params(self, i: int, streams, options: dict) -> tuple[dict, AircraftParams]:
+        """(quantities, parameters) of deployment i's episode that draws (``randomize``) or is
+        given (``options``) its own launch speed, air density, spring preload or stiffness; its
+        packed parameters and sub-step are written."""
+        cfg = self.config
+        quantities = dict(self._base_quantities)
         if cfg.randomize:
             extra = streams.generator(STREAM_RANDOMIZE).random(len(RANDOMIZE_DEFAULTS))
-        quantities = {
-            "launch_speed": cfg.launch_speed,
-            "air_density": cfg.params.air_density,
-            "spring_preload": cfg.params.spring_preload,
-            "stiffness": cfg.params.wing_stiffness,
-        }
-        for k, name in enumerate(RANDOMIZE_DEFAULTS):
-            if name in cfg.randomize:
-                lo, hi = cfg.randomize[name]
-                quantities[name] = lo + (hi - lo) * float(extra[k])
-        for name in ("wind", "gust", "turbulence"):
-            if name in options:
-                scen[name] = options[name]
+            for k, name in enumerate(RANDOMIZE_DEFAULTS):
+                if name in cfg.randomize:
+                    lo, hi = cfg.randomize[name]
+                    quantities[name] = lo + (hi - lo) * float(extra[k])
         for name in quantities:
             if name in options:
                 quantities[name] = options[name]
@@ -442,26 +478,8 @@ class DeploymentBatch:
             self.DT[i] = default_substep(params)
         else:
             self.P[i] = self.base_P
-            self.DT[i] = default_substep(cfg.params)
-        if self.noisy:
-            noise = self.NOISE[i]
-            streams.generator(STREAM_SENSOR_NOISE).standard_normal(out=noise)
-            noise *= self._noise_std
-        v0 = quantities["launch_speed"]
-        self.W[i] = build_wind(
-            scen, streams, cfg.deadline + 2 * cfg.control_dt, cfg.turbulence_dt, max(v0, 1.0)
-        )
-        x0, launch = self._launch(params, v0)
-        fbuf, ibuf = self._buffers
-        _start_episode(i, fbuf, ibuf, x0, _MET0, launch, wind_speed_bound(self.W[i]), params.rigid)
-        scen = dict(scen)
-        scen.update(
-            launch_speed=v0,
-            air_density=quantities["air_density"],
-            spring_preload=quantities["spring_preload"],
-            stiffness="rigid" if math.isinf(quantities["stiffness"]) else quantities["stiffness"],
-        )
-        self.scenarios[i] = {k: scen[k] for k in SCENARIO_KEYS}
+            self.DT[i] = self._base_DT
+        return quantities, params
 
     LAUNCHES = 16
     """How many (parameters, launch speed) pairs a batch keeps the launch of (``_launch``)."""
@@ -470,6 +488,8 @@ class DeploymentBatch:
         """(launch state, ``launch_bounds``) of ``params`` at ``launch_speed``: computed on
         the first reset with them and kept (read only), since they depend on nothing else; a
         batch whose episodes draw their parameters keeps the last ``LAUNCHES`` pairs."""
+        if params is self._last_launch[0] and launch_speed == self._last_launch[1]:
+            return self._last_launch[2]  # the pair of the last reset: no hash of params
         key = (params, launch_speed)
         launch = self._launches.get(key)
         if launch is None:
@@ -480,6 +500,7 @@ class DeploymentBatch:
             if len(self._launches) >= self.LAUNCHES:
                 self._launches.clear()
             self._launches[key] = launch
+        self._last_launch = (params, launch_speed, launch)
         return launch
 
     KERNEL_ARRAYS = (

@@ -104,9 +104,11 @@ def wind_speed_bound(W: np.ndarray) -> float:
     """An upper bound of the wind speed (m/s) of a packed wind vector (wind/field.py): the
     mean's, plus the gust's peak, plus the fastest turbulence sample."""
     W = np.asarray(W, dtype=float)
-    speed = float(np.linalg.norm(W[WIND.MEAN : WIND.MEAN + 3]))
+    mean = W[WIND.MEAN : WIND.MEAN + 3]
+    speed = math.sqrt(mean.dot(mean))  # np.linalg.norm of a vector, for less Python
     if W[WIND.GUST_DM] > 0.0:
-        speed += float(np.linalg.norm(W[WIND.GUST : WIND.GUST + 3]))
+        peak = W[WIND.GUST : WIND.GUST + 3]
+        speed += math.sqrt(peak.dot(peak))
     n = int(W[WIND.TURB_N])
     if n > 0 and W[WIND.TURB_DT] > 0.0:
         samples = W[WIND.TURB : WIND.TURB + 3 * n].reshape(n, 3)

@@ -320,6 +320,7 @@ def build_wind(
     duration: float,
     dt_turb: float,
     airspeed: float,
+    out: np.ndarray | None = None,
 ) -> np.ndarray:
     """The packed ``W`` of a scenario (from :meth:`WindDistribution.sample` or hand-written).
 
@@ -331,7 +332,9 @@ def build_wind(
     ``t = k dt_turb`` (airspeed ``airspeed`` m/s for the frozen-turbulence time scale) are drawn
     from ``rng``; without, the sample region is zero padding with interval 0 and count 0, which
     :func:`deploy_env.wind.field.wind_at` ignores.  Keys other than 'wind', 'gust' and
-    'turbulence' are ignored; 'gust' and 'turbulence' may be missing (None).
+    'turbulence' are ignored; 'gust' and 'turbulence' may be missing (None).  ``out``: a float64
+    array of that length to write ``W`` into (a batch's row; only once the wind is valid) and
+    return, instead of a new one.
     """
     n = turbulence_samples(duration, dt_turb)
     airspeed = checks.number("airspeed", airspeed, 0.0, lo_open=True, unit="m/s")
@@ -339,15 +342,21 @@ def build_wind(
     g = scenario.get("gust")
     gust = None if g is None else gust_spec(g["peak"], g["start"], g["half_length"])
     turb = scenario.get("turbulence")
-    W = np.zeros(NW_BASE + 3 * n)
+    width = NW_BASE + 3 * n
+    if out is not None and (out.shape != (width,) or out.dtype != np.float64):
+        raise ValueError(f"out must be a float64 array of shape ({width},), got {out!r}")
     if turb is None:
-        W[:NW_BASE] = wind_vector(mean, gust)
-        W[WIND.TURB_DT] = 0.0
-        W[WIND.TURB_N] = 0.0
+        base = wind_vector(mean, gust)
+        W = np.zeros(width) if out is None else out
+        W[:NW_BASE] = base
+        W[NW_BASE:] = 0.0
     else:
         if isinstance(rng, EpisodeStreams):
             rng = rng.generator(STREAM_TURBULENCE_NOISE)
         samples = dryden_series(rng, n, dt_turb, airspeed, turb["altitude"], turb["w20"])
-        W[:] = wind_vector(mean, gust, (dt_turb, samples))
+        W = wind_vector(mean, gust, (dt_turb, samples))
+        if out is not None:
+            out[:] = W
+            W = out
     assert W.shape[0] == NW_BASE + 3 * n and WIND.TURB == NW_BASE
     return W

@@ -44,6 +44,7 @@ from deploy_env import checks
 from deploy_env.envs.batch import DeploymentBatch, make_config, validate_options
 from deploy_env.envs.config import safety_steps
 from deploy_env.envs.episodes import step_episodes
+from deploy_env.seed_sequence import seed_generator
 
 NEVER = 1e9  # a gamma never reached: "engaged from now on"
 DEFAULT_GAMMAS = tuple(float(g) for g in np.arange(0.0, 121.0, 10.0)) + (NEVER,)
@@ -102,7 +103,7 @@ class ClairvoyantPlanner:
         nbase = gam.size + len(self.base_policies)
         nb = 2 * nbase + 1  # branches: (action now, continuation) pairs and the incumbent
         batch = DeploymentBatch(cfg, 1 + nb)
-        batch.reset_one(0, np.random.default_rng(int(scenario["seed"])), opts)
+        batch.reset_one(0, seed_generator(int(scenario["seed"])), opts)
         max_steps = safety_steps(cfg)
         first = np.repeat(np.array([0, 1], np.int64), nbase)
         # continuation of each (action now, continuation) branch: a gamma rule (policy -1) or

@@ -40,6 +40,7 @@ from agents.scenarios.seeds import pool_base
 from deploy_env.envs.batch import DeploymentBatch, make_config, validate_options
 from deploy_env.envs.config import safety_steps
 from deploy_env.envs.episodes import step_episodes
+from deploy_env.seed_sequence import seed_generator
 from deploy_env.wind.distribution import WindDistribution
 
 KMAX = 6
@@ -98,7 +99,7 @@ def early_observations(scenarios, env_kwargs=None, kmax: int = KMAX) -> np.ndarr
     batch = DeploymentBatch(cfg, max(n, 1))
     for i, s in enumerate(scenarios):
         opts = validate_options(scenario_options(s), cfg)
-        batch.reset_one(i, np.random.default_rng(int(s["seed"])), opts)
+        batch.reset_one(i, seed_generator(int(s["seed"])), opts)
     active = np.ones(batch.n, dtype=bool)
     out[:, 0] = batch.observe()[:n]
     engaged = np.ones(batch.n, dtype=np.int64)

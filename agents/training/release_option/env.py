@@ -23,6 +23,7 @@ from agents.policies.release_option import GAMMA0_DEG, OBS_Q9, OBS_Q10, check_fe
 from deploy_env.envs.batch import DeploymentBatch, make_config, validate_options
 from deploy_env.envs.config import safety_steps
 from deploy_env.envs.episodes import step_episodes
+from deploy_env.seed_sequence import seed_generator
 
 ONE = np.ones(1, dtype=bool)  # the one deployment of the batch, always stepped
 
@@ -93,7 +94,7 @@ class ReleaseDecisionEnv(gym.Env):
             return self._decision_obs, info
         s = self.scenarios[self._item]
         b = self._batch
-        b.reset_one(0, np.random.default_rng(int(s["seed"])),
+        b.reset_one(0, seed_generator(int(s["seed"])),
                     validate_options(scenario_options(s), self.config))  # fmt: skip
         feats = {0: b.observe()[0].copy()}
         self._return = 0.0
