@@ -40,34 +40,40 @@ _ENTROPY_LIMIT = 2**64
 _KEY_LIMIT = 2**32
 
 
+@njit(cache=True, inline="always")
+def _hashmix(value, h):
+    """(the hash of one 32-bit word, the next hash constant); uint32 values held in int64,
+    32-bit arithmetic as the low word of 64-bit products."""
+    value ^= h
+    h = (h * _MULT_A) & _WORD
+    value = (value * h) & _WORD
+    return value ^ (value >> _XSHIFT), h
+
+
+@njit(cache=True, inline="always")
+def _mix(x, y):
+    """Two pool words mixed into one."""
+    r = (_MIX_MULT_L * x - _MIX_MULT_R * y) & _WORD
+    return r ^ (r >> _XSHIFT)
+
+
 @njit(cache=True)
 def _pool(words, n):
-    """The pool of the first ``n`` entropy words (uint32 values held in int64; 32-bit
-    arithmetic as the low word of 64-bit products)."""
+    """The pool of the first ``n`` entropy words (zero beyond them, up to the pool's size)."""
     pool = np.zeros(POOL_SIZE, np.int64)
     h = _INIT_A
     for i in range(POOL_SIZE):
-        v = (words[i] if i < n else 0) ^ h
-        h = (h * _MULT_A) & _WORD
-        v = (v * h) & _WORD
-        pool[i] = v ^ (v >> _XSHIFT)
-    for src in range(POOL_SIZE):
+        v, h = _hashmix(words[i] if i < n else 0, h)
+        pool[i] = v
+    for src in range(POOL_SIZE):  # every pool word into every other
         for dst in range(POOL_SIZE):
             if src != dst:
-                v = pool[src] ^ h
-                h = (h * _MULT_A) & _WORD
-                v = (v * h) & _WORD
-                v ^= v >> _XSHIFT
-                r = (_MIX_MULT_L * pool[dst] - _MIX_MULT_R * v) & _WORD
-                pool[dst] = r ^ (r >> _XSHIFT)
-    for src in range(POOL_SIZE, n):
+                v, h = _hashmix(pool[src], h)
+                pool[dst] = _mix(pool[dst], v)
+    for src in range(POOL_SIZE, n):  # the words beyond the pool's size into every pool word
         for dst in range(POOL_SIZE):
-            v = words[src] ^ h
-            h = (h * _MULT_A) & _WORD
-            v = (v * h) & _WORD
-            v ^= v >> _XSHIFT
-            r = (_MIX_MULT_L * pool[dst] - _MIX_MULT_R * v) & _WORD
-            pool[dst] = r ^ (r >> _XSHIFT)
+            v, h = _hashmix(words[src], h)
+            pool[dst] = _mix(pool[dst], v)
     return pool
 
 
