@@ -3,10 +3,10 @@
 Every reset makes one generator per random part of the episode (:mod:`deploy_env.streams`):
 ``Generator(PCG64(SeedSequence(entropy, spawn_key=(k,))))``.  NumPy builds that seed in
 Python-level Cython (the entropy and the key split into 32-bit words, a lock, the state's
-words), about 25 us of a reset's 110.  :func:`seed_generator` gives the same generator, draw for
-draw, for a third of that: the seed's hash (NumPy's documented ``SeedSequence`` algorithm,
-NEP 19: O'Neill's ``seed_seq`` with its hash-mix of the entropy words into a pool of four
-32-bit words, and the state's words hashed out of the pool) runs compiled, and NumPy's own
+words), 18-32 us (timeit, quiet to loaded) of a reset's 110.  :func:`seed_generator` gives the
+same generator, draw for draw, in 5-8 us: the seed's hash (NumPy's ``SeedSequence``
+algorithm, after Melissa O'Neill's ``seed_seq_fe``: the entropy's words hash-mixed into a pool
+of four 32-bit words, the state's words hashed out of the pool) runs compiled, and NumPy's own
 ``PCG64`` takes its state from the result.  It covers an entropy in [0, 2**64) and a spawn key
 of at most one number in [0, 2**32): the episode's children and the scenario seeds; anything
 else is handed to NumPy.
@@ -126,7 +126,7 @@ class SmallSeed(ISpawnableSeedSequence):
     def generate_state(self, n_words, dtype=np.uint32):
         dtype = np.dtype(dtype)
         if dtype == np.uint64 and n_words == 4:
-            return self._seed64  # PCG64's seed; read, never written
+            return self._seed64.copy()  # PCG64's seed (a fresh array, as numpy's)
         if dtype == np.uint32:
             return _state(self._pool, int(n_words))
         if dtype == np.uint64:

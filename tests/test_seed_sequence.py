@@ -80,3 +80,13 @@ def test_episode_streams_children_are_numpys():
 def test_generate_state_refuses_other_types():
     with pytest.raises(TypeError, match="uint32 and uint64"):
         SmallSeed(5).generate_state(4, np.int64)
+
+
+def test_a_state_written_by_its_caller_changes_no_later_state():
+    seq = SmallSeed(99, (3,))
+    first = seq.generate_state(4, np.uint64)
+    first[:] = 0
+    np.testing.assert_array_equal(
+        seq.generate_state(4, np.uint64),
+        np.random.SeedSequence(99, spawn_key=(3,)).generate_state(4, np.uint64),
+    )
