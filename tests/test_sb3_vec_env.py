@@ -324,3 +324,28 @@ def test_ppo_trains_on_it():
         assert math.isfinite(ep["r"]) and 1 <= ep["l"] <= 310
     action, _ = model.predict(venv.reset(), deterministic=True)
     assert action.shape == (4,) and set(action.tolist()) <= {0, 1}
+
+
+def test_the_per_env_infos_are_the_batched_infos_row_by_row():
+    """``_info_dicts`` (a literal on the hot path) has the declared keys in order, and each
+    sub-env's values are its row of the batched infos: Python scalars, fresh (2,) rows."""
+    from deploy_env.envs.batch import STEP_INFO_KEYS
+    from deploy_env.envs.sb3 import _info_dicts
+
+    venv = WingDeploySB3VecEnv(num_envs=3)
+    venv.seed(4)
+    venv.reset()
+    for _ in range(5):
+        venv.step(np.array([1, 0, 1]))
+    batched = venv._step_infos(masks=False)
+    assert tuple(batched) == STEP_INFO_KEYS
+    infos = _info_dicts(*batched.values())
+    assert len(infos) == 3
+    for i, info in enumerate(infos):
+        assert tuple(info) == STEP_INFO_KEYS
+        for key, value in info.items():
+            want = batched[key][i]
+            if isinstance(value, np.ndarray):
+                assert value.shape == (2,) and value.tobytes() == want.tobytes(), key
+            else:
+                assert type(value) in (float, bool) and value == want.item(), key

@@ -22,6 +22,26 @@ from deploy_env.envs.vector import BatchRunner, check_batch_actions
 from deploy_env.envs.wing_deploy import check_seed
 
 
+def _info_dicts(t, q, u, engaged, locked, roll) -> list[dict]:
+    """One step info per sub-env from the batched infos (keys ``STEP_INFO_KEYS``, in order; a
+    literal on this hot path, a third of the cost of ``dict(zip(keys, row))``, checked against
+    the declaration by tests/test_sb3_vec_env.py): scalars as Python numbers (as the single
+    env's info has them), the 2-vectors as rows of this step's fresh arrays."""
+    return [
+        {
+            "time": a,
+            "hinge_angle": b,
+            "hinge_rate": c,
+            "transmission_engaged": d,
+            "locked": e,
+            "roll_deg": f,
+        }
+        for a, b, c, d, e, f in zip(
+            t.tolist(), list(q), list(u), engaged.tolist(), list(locked), roll.tolist(), strict=True
+        )
+    ]
+
+
 class WingDeploySB3VecEnv(BatchRunner, VecEnv):
     """A ``stable_baselines3`` VecEnv over the batched deployment (SAME_STEP autoreset).
 
@@ -77,11 +97,7 @@ class WingDeploySB3VecEnv(BatchRunner, VecEnv):
         episode = step_episodes(b, self._actions, active, self.max_episode_steps)
         self._actions = None
         obs, reward, truncated, done = episode.obs, episode.reward, episode.truncated, episode.done
-        step = self._step_infos(masks=False)
-        # one dict per sub-env: scalars as Python numbers (as the single env's info has them),
-        # the 2-vectors as rows of this step's fresh arrays
-        columns = [v.tolist() if v.ndim == 1 else list(v) for v in step.values()]
-        infos = [dict(zip(step, row, strict=True)) for row in zip(*columns, strict=True)]
+        infos = _info_dicts(*self._step_infos(masks=False).values())
         for i, end in episode.final.items():
             infos[i].update(end)
             infos[i]["terminal_observation"] = obs[i].copy()
