@@ -59,21 +59,23 @@ def _mix(x, y):
 
 @njit(cache=True)
 def _pool(words, n):
-    """The pool of the first ``n`` entropy words (zero beyond them, up to the pool's size)."""
+    """The pool of the first ``n`` entropy words (zero beyond them, up to the pool's size).
+    (``int()`` of each word read: int64 compiled; run as plain Python (``NUMBA_DISABLE_JIT``),
+    Python ints, whose products do not overflow.)"""
     pool = np.zeros(POOL_SIZE, np.int64)
     h = _INIT_A
     for i in range(POOL_SIZE):
-        v, h = _hashmix(words[i] if i < n else 0, h)
+        v, h = _hashmix(int(words[i]) if i < n else 0, h)
         pool[i] = v
     for src in range(POOL_SIZE):  # every pool word into every other
         for dst in range(POOL_SIZE):
             if src != dst:
-                v, h = _hashmix(pool[src], h)
-                pool[dst] = _mix(pool[dst], v)
+                v, h = _hashmix(int(pool[src]), h)
+                pool[dst] = _mix(int(pool[dst]), v)
     for src in range(POOL_SIZE, n):  # the words beyond the pool's size into every pool word
         for dst in range(POOL_SIZE):
-            v, h = _hashmix(words[src], h)
-            pool[dst] = _mix(pool[dst], v)
+            v, h = _hashmix(int(words[src]), h)
+            pool[dst] = _mix(int(pool[dst]), v)
     return pool
 
 
@@ -83,7 +85,7 @@ def _state(pool, n_words):
     out = np.empty(n_words, np.uint32)
     h = _INIT_B
     for i in range(n_words):
-        v = pool[i % POOL_SIZE] ^ h
+        v = int(pool[i % POOL_SIZE]) ^ h
         h = (h * _MULT_B) & _WORD
         v = (v * h) & _WORD
         out[i] = v ^ (v >> _XSHIFT)

@@ -276,7 +276,20 @@ def test_signal_leaves_no_half_file_and_no_worker(sig, tmp_path):
     assert not (out / "key_numbers.json").exists()
 
 
+def _catches(pid: int, sig: int) -> bool:
+    """Whether process ``pid`` has a handler installed for ``sig`` (its SigCgt mask)."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except FileNotFoundError:
+        return False
+    caught = next(line for line in status.splitlines() if line.startswith("SigCgt:"))
+    return bool(int(caught.split()[1], 16) >> (sig - 1) & 1)
+
+
 def test_sigterm_soak_writes_nothing(tmp_path):
+    """soak.py stopped by SIGTERM mid-run: exit 143, one line, nothing written.  The signal
+    is sent once the command's handler is in place (its imports can take longer than any
+    fixed wait on a loaded machine with a cold numba cache), and a moment into the run."""
     target = tmp_path / "soak.json"
     p = subprocess.Popen(
         [
@@ -294,7 +307,11 @@ def test_sigterm_soak_writes_nothing(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
     )
-    time.sleep(8.0)
+    t0 = time.time()
+    while time.time() - t0 < 300 and p.poll() is None and not _catches(p.pid, signal.SIGTERM):
+        time.sleep(0.1)
+    assert p.poll() is None, "soak.py ended before it could be stopped"
+    time.sleep(3.0)
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=60)
     assert p.returncode == 143, err

@@ -90,3 +90,30 @@ def test_a_state_written_by_its_caller_changes_no_later_state():
         seq.generate_state(4, np.uint64),
         np.random.SeedSequence(99, spawn_key=(3,)).generate_state(4, np.uint64),
     )
+
+
+_PLAIN = """
+import numpy as np
+from deploy_env.seed_sequence import seed_generator
+for e in (0, 5, 2**32 + 7, 2**63 - 1, 2**64 - 1):
+    for k in (None, 0, 4, 2**32 - 1):
+        seq = np.random.SeedSequence(e) if k is None else np.random.SeedSequence(e, spawn_key=(k,))
+        assert np.array_equal(seed_generator(e, k).random(4), np.random.default_rng(seq).random(4))
+print("same")
+"""
+
+
+def test_the_hash_run_as_plain_python_is_numpys_without_overflow_warnings():
+    """With the kernels run as plain Python (``NUMBA_DISABLE_JIT=1``, as the assembly count
+    runs them), warnings raised as errors: the same draws, no integer overflow on the way."""
+    import os
+    import subprocess
+    import sys
+
+    done = subprocess.run(
+        [sys.executable, "-W", "error", "-c", _PLAIN],
+        env={**os.environ, "NUMBA_DISABLE_JIT": "1"},
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 0 and done.stdout.strip() == "same", done.stderr[-2000:]
