@@ -420,14 +420,18 @@ class DeploymentBatch:
         # source (by default the config's distribution: cfg.wind.sample(streams))
         streams, scen = self.source.episode(i, rng, cfg)
         if cfg.randomize or options:
-            quantities, params = self._episode_params(i, streams, options)
+            quantities, params = self._episode_params(streams, options)
             for name in ("wind", "gust", "turbulence"):
                 if name in options:
                     scen[name] = options[name]
         else:  # the config's own quantities (most resets)
             quantities, params = self._base_quantities, cfg.params
+        if params is cfg.params:
             self.P[i] = self.base_P
             self.DT[i] = self._base_DT
+        else:
+            self.P[i] = params.pack()
+            self.DT[i] = default_substep(params)
         if self.noisy:
             noise = self.NOISE[i]
             streams.generator(STREAM_SENSOR_NOISE).standard_normal(out=noise)
@@ -449,10 +453,10 @@ class DeploymentBatch:
         )
         self.scenarios[i] = {k: scen[k] for k in SCENARIO_KEYS}
 
-    def _episode_params(self, i: int, streams, options: dict) -> tuple[dict, AircraftParams]:
-        """(quantities, parameters) of deployment i's episode that draws (``randomize``) or is
-        given (``options``) its own launch speed, air density, spring preload or stiffness; its
-        packed parameters and sub-step are written."""
+    def _episode_params(self, streams, options: dict) -> tuple[dict, AircraftParams]:
+        """(quantities, parameters) of an episode that draws (``randomize``) or is given
+        (``options``) its own launch speed, air density, spring preload or stiffness; the
+        parameters are the config's own (the same object) unless one of them changed."""
         cfg = self.config
         quantities = dict(self._base_quantities)
         if cfg.randomize:
@@ -474,11 +478,6 @@ class DeploymentBatch:
             changes["wing_stiffness"] = quantities["stiffness"]
         if changes:
             params = params.replace(**changes)
-            self.P[i] = params.pack()
-            self.DT[i] = default_substep(params)
-        else:
-            self.P[i] = self.base_P
-            self.DT[i] = self._base_DT
         return quantities, params
 
     LAUNCHES = 16
