@@ -38,7 +38,7 @@ from deploy_env.envs.sources import check_source
 from deploy_env.envs.streams import STREAM_RANDOMIZE, STREAM_SENSOR_NOISE
 from deploy_env.layout import packed_layout
 from deploy_env.physics.cache import NCACHE
-from deploy_env.physics.constraints import FREE, LOCK, MODE_ENGAGED
+from deploy_env.physics.constraints import FREE, LOCK, MODE_ENGAGED, NMODE
 from deploy_env.physics.events import NO_ANGLE
 from deploy_env.physics.integrator import (
     METRIC,
@@ -50,6 +50,7 @@ from deploy_env.physics.integrator import (
     set_transmission,
 )
 from deploy_env.physics.kinematics import euler_321
+from deploy_env.physics.local import local_array, local_ints
 from deploy_env.physics.params import AircraftParams
 from deploy_env.physics.simulate import initial_state
 from deploy_env.physics.state import NU, NX, SPEED, STATE
@@ -166,9 +167,12 @@ def _step_one(e, action, arrays, record_info):
     x = X[e]
     mode = MODE[e]
     met = MET[e]
-    x0 = x.copy()
-    mode0 = mode.copy()
-    met0 = met.copy()
+    x0 = local_array(NX)  # the state before the step, on this function's stack (local.py)
+    mode0 = local_ints(NMODE)
+    met0 = local_array(NMET)
+    x0[:] = x
+    mode0[:] = mode
+    met0[:] = met
     cache = CACHE[e]
     set_transmission(x, T[e], P[e], W[e], mode, met, action != 0, cache)
     T[e] = advance(x, mode, met, T[e], T[e] + K[TASK.DT], P[e], W[e], DT[e], SCHED[e], cache)

@@ -15,8 +15,9 @@ or an unpickled batch must get views of its own buffers, not copies of the array
 from __future__ import annotations
 
 import numpy as np
-from numba import carray, njit, types
-from numba.extending import intrinsic, overload
+from numba import njit
+
+from deploy_env.physics.local import borrowed_view
 
 __all__ = ["pack", "views", "flat", "rows", "cube"]
 
@@ -58,46 +59,20 @@ def views(fbuf: np.ndarray, ibuf: np.ndarray, n: int) -> list[np.ndarray]:
     return out
 
 
-@intrinsic
-def _data(typingctx, arr):
-    """The data pointer of a 1-D array (for ``carray``)."""
-    sig = types.CPointer(arr.dtype)(arr)
-
-    def codegen(context, builder, signature, args):
-        return context.make_array(signature.args[0])(context, builder, value=args[0]).data
-
-    return sig, codegen
-
-
-def _view(buf, at, shape):
-    """``buf[at:]`` as a C-contiguous array of ``shape``: compiled, a ``carray`` over its
-    memory (the overload below); as plain Python (``NUMBA_DISABLE_JIT=1``, e.g. to count calls),
-    the same view by slicing."""
-    return buf[at : at + int(np.prod(shape))].reshape(shape)
-
-
-@overload(_view, inline="always")
-def _view_compiled(buf, at, shape):
-    def view(buf, at, shape):
-        return carray(_data(buf[at:]), shape)
-
-    return view
-
-
 @njit(cache=True, inline="always")
 def flat(buf, layout, k):
     """Array k (1-D) of the layout, a view of ``buf``."""
-    return _view(buf, layout[SLOT * k], (layout[SLOT * k + 3],))
+    return borrowed_view(buf, layout[SLOT * k], (layout[SLOT * k + 3],))
 
 
 @njit(cache=True, inline="always")
 def rows(buf, layout, k):
     """Array k (2-D) of the layout, a view of ``buf``."""
-    return _view(buf, layout[SLOT * k], (layout[SLOT * k + 3], layout[SLOT * k + 4]))
+    return borrowed_view(buf, layout[SLOT * k], (layout[SLOT * k + 3], layout[SLOT * k + 4]))
 
 
 @njit(cache=True, inline="always")
 def cube(buf, layout, k):
     """Array k (3-D) of the layout, a view of ``buf``."""
     shape = (layout[SLOT * k + 3], layout[SLOT * k + 4], layout[SLOT * k + 5])
-    return _view(buf, layout[SLOT * k], shape)
+    return borrowed_view(buf, layout[SLOT * k], shape)

@@ -28,6 +28,7 @@ from numba import njit
 from deploy_env.layout import packed_layout
 from deploy_env.physics.constraints import LOCK, MODE_ENGAGED, accelerations_and_torque
 from deploy_env.physics.kinematics import dcm_from_quaternion, euler_321
+from deploy_env.physics.local import local_array, local_matrix
 from deploy_env.physics.params import PARAM
 from deploy_env.physics.state import NU, SPEED, STATE
 from deploy_env.wind.field import wind_at
@@ -294,9 +295,9 @@ def observe_one(x, mode, t, P, W, deadline, privileged, avionics, noise, o, cach
     o[OBS.LOCKED_C] = 1.0 if mode[1] == LOCK else 0.0
     o[OBS.TIME] = t / deadline
     if privileged:
-        wN = np.empty(3)
+        wN = local_array(3)
         wind_at(W, t, x[STATE.POS], wN)
-        C = np.empty((3, 3))
+        C = local_matrix(3, 3)
         dcm_from_quaternion(x, C)  # C_NA; the air velocity in A is C_NA^T wN
         for j in range(3):
             o[OBS.WIND_NORTH + j] = wN[j] / SCALE.WIND_NORTH
@@ -309,7 +310,7 @@ def observe_one(x, mode, t, P, W, deadline, privileged, avionics, noise, o, cach
         o[OBS.ELASTIC_RATE_B] = x[STATE.U + SPEED.U7] / SCALE.ELASTIC_RATE_B
         o[OBS.ELASTIC_RATE_C] = x[STATE.U + SPEED.U7 + 1] / SCALE.ELASTIC_RATE_C
     if avionics:
-        r = np.empty(7)
+        r = local_array(7)
         avionics_quantities(x, mode, t, P, W, r, cache)
         for j in range(7):
             o[AVI.AIRSPEED + j] = r[j] / SCALE_AVI[j]
@@ -325,15 +326,15 @@ def avionics_quantities(x, mode, t, P, W, r, cache=None):
     The accelerations are those of the integrator, u' = (C^T M C)^-1 C^T f in the current mode
     (constraints.accelerations_and_torque, one assembly of M and f for both); the acceleration
     of A* in A is v' + omega x v (v, omega: u1..u3, u4..u6), the specific force a - g."""
-    C = np.empty((3, 3))
+    C = local_matrix(3, 3)
     dcm_from_quaternion(x, C)
     v = x[STATE.U + SPEED.V : STATE.U + SPEED.V + 3]
     w = x[STATE.U + SPEED.W : STATE.U + SPEED.W + 3]
     # air data: V = v + omega x r_probe - w at the probe, r_probe = (l/2, 0, 0) in A
     lp = 0.5 * P[PARAM.FLEN]
-    wN = np.empty(3)
+    wN = local_array(3)
     wind_at(W, t, x[STATE.POS] + C[0, 0] * lp, wN)
-    V = np.empty(3)
+    V = local_array(3)
     for j in range(3):
         V[j] = v[j] - (C[0, j] * wN[0] + C[1, j] * wN[1] + C[2, j] * wN[2])
     V[1] += w[2] * lp
@@ -343,7 +344,7 @@ def avionics_quantities(x, mode, t, P, W, r, cache=None):
     r[1] = math.atan2(V[2], V[0])
     r[2] = math.asin(max(-1.0, min(1.0, V[1] / speed))) if speed > 0.0 else 0.0
     # the transmission's torque and the accelerations (the integrator's, in this mode)
-    udot = np.empty(NU)
+    udot = local_array(NU)
     r[3] = accelerations_and_torque(x, t, P, W, mode, P[PARAM.RIGID] > 0.5, udot, cache)
     g = P[PARAM.G] * P[PARAM.GRAV_ON]
     r[4] = udot[SPEED.V] + w[1] * v[2] - w[2] * v[1] - C[2, 0] * g

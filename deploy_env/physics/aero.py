@@ -31,7 +31,7 @@ def wing_aero(P, wing, v, w, wA, lam, eta, p, CB, wrel, rho, f):
     chord = P[PARAM.CHORD]
     ds = span / n
     slope = P[PARAM.CLA]
-    sin_stall = math.sin(P[PARAM.ASTALL])
+    sin_stall = P[PARAM.SIN_ASTALL]
     cn90 = P[PARAM.CN90]
     cf = P[PARAM.CF]
     blend = P[PARAM.BLEND]
@@ -137,7 +137,7 @@ def fuselage_aero(P, v, w, wA, rho, f):
     Vy = wA[1] - (v[1] + w[2] * xt)
     Vz = wA[2] - (v[2] - w[1] * xt)
     slope = P[PARAM.TAILCLA]
-    sin_stall = math.sin(P[PARAM.TAILSTALL])
+    sin_stall = P[PARAM.SIN_TAILSTALL]
     cn90 = P[PARAM.CN90]
     blend = P[PARAM.BLEND]
     area = P[PARAM.TAILS]

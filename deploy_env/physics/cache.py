@@ -21,6 +21,7 @@ from numba import njit
 
 from deploy_env.layout import packed_layout
 from deploy_env.physics.dynamics import mass_matrix_and_forces_into
+from deploy_env.physics.local import borrowed_view
 from deploy_env.physics.state import NU, NX
 
 CACHE_ROWS = (
@@ -67,7 +68,7 @@ def holds(cache, x, t):
 def assembled(x, t, P, W, cache):
     """(M, f) at (x, t): views into ``cache``, assembled there unless it already holds them.
     The caller must not write into them."""
-    M = cache[CACHE.M : CACHE.M + NU * NU].reshape((NU, NU))
+    M = borrowed_view(cache, CACHE.M, (NU, NU))  # (a reshape would be a call)
     f = cache[CACHE.F : CACHE.F + NU]
     if not holds(cache, x, t):
         mass_matrix_and_forces_into(x, t, P, W, M, f)

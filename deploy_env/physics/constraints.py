@@ -27,6 +27,7 @@ import numpy as np
 from numba import njit
 
 from deploy_env.physics.cache import assembled, new_cache
+from deploy_env.physics.local import local_array, local_ints, local_matrix
 from deploy_env.physics.params import PARAM
 from deploy_env.physics.state import NU, SPEED, STATE
 
@@ -34,6 +35,7 @@ FREE = 0
 STOP = 1
 LOCK = 2
 MODE_ENGAGED = 2
+NMODE = 3  # a mode's entries: hinge B, hinge C, transmission
 TRANS_OFF = 0
 TRANS_STICK = 1
 TRANS_SLIP_POS = 2
@@ -191,11 +193,15 @@ def constrained_solve(M, rhs, n0, h, nh, out, A, y):
         out[SPEED.U9 + 1] += h[k, 1] * y[n0 + k]
 
 
+SOLVE_ROWS = NU + 5
+"""Rows of one constrained solve's work array (NU columns): :func:`_solve_scratch`."""
+
+
 @njit(cache=True, inline="always")
-def _solve_scratch():
+def _solve_scratch(buf):
     """Scratch of one constrained solve: A (NU x NU), three NU-vectors and h (2 x 2), row views
-    of one allocation (no reshape: numba compiles a reshape into a call)."""
-    buf = np.empty((NU + 5, NU))
+    of ``buf`` (SOLVE_ROWS x NU, the caller's local array; no reshape: numba compiles a reshape
+    into a call)."""
     return buf[0:NU], buf[NU], buf[NU + 1], buf[NU + 2], buf[NU + 3 : NU + 5, 0:2]
 
 
@@ -203,7 +209,7 @@ def _solve_scratch():
 def solve_in_mode(M, f, P, mode, rigid, udot):
     """u' = C (C^T M C)^-1 C^T f in ``mode`` into ``udot``, f with the slipping clutch's
     friction added (f itself is not changed)."""
-    A, fm, y, _, h = _solve_scratch()
+    A, fm, y, _, h = _solve_scratch(local_matrix(SOLVE_ROWS, NU))
     for i in range(NU):
         fm[i] = f[i]
     add_clutch_friction(mode, P, fm)
@@ -231,7 +237,7 @@ def torque_in_mode(M, f, P, mode, rigid):
     free_c = mode[1] == FREE
     if mode[MODE_ENGAGED] != TRANS_STICK or not (free_b or free_c):
         return 0.0
-    udot = np.empty(NU)
+    udot = local_array(NU)
     solve_in_mode(M, f, P, mode, rigid, udot)
     return _hinge_reaction(M, f, udot, free_b)
 
@@ -286,7 +292,7 @@ def impose(x, t, P, W, mode, rigid, J, cache=None):
     """Project x's speeds onto the allowed set of ``mode`` (plastic impact); J = M (u+ - u-)."""
     if cache is None:
         cache = new_cache()
-    A, y, Mu, up, h = _solve_scratch()
+    A, y, Mu, up, h = _solve_scratch(local_matrix(SOLVE_ROWS, NU))
     M, _ = assembled(x, t, P, W, cache)
     nh = hinge_columns(mode, h)
     for i in range(NU):
@@ -340,7 +346,8 @@ def stop_release_acceleration(x, t, P, W, mode, rigid, wing, cache=None):
     wing held against a partner on its stop (docs/MODEL.md, "Locks and stops")."""
     if cache is None:
         cache = new_cache()
-    trial = mode.copy()
+    trial = local_ints(NMODE)
+    trial[:] = mode
     trial[wing] = FREE
     partner = 1 - wing
     with_partner = mode[MODE_ENGAGED] == TRANS_STICK and trial[partner] == STOP
@@ -351,7 +358,7 @@ def stop_release_acceleration(x, t, P, W, mode, rigid, wing, cache=None):
         torque = transmission_torque(x, t, P, W, trial, rigid, cache)
         trial[MODE_ENGAGED] = clutch_under_torque(torque, cap)
         if trial[MODE_ENGAGED] != TRANS_STICK and with_partner:
-            udot = np.empty(NU)
+            udot = local_array(NU)
             accelerations(x, t, P, W, trial, rigid, udot, cache)
             if udot[SPEED.U9 + partner] >= 0.0:
                 return udot[SPEED.U9 + wing]
@@ -364,6 +371,6 @@ def stop_release_acceleration(x, t, P, W, mode, rigid, wing, cache=None):
             # slipping would give the wing the rate sign -sgn(T) (B) or sgn(T) (C)
             opens = torque < 0.0 if wing == 0 else torque > 0.0
             return abs(torque) - cap if opens else -1.0
-    udot = np.empty(NU)
+    udot = local_array(NU)
     accelerations(x, t, P, W, trial, rigid, udot, cache)
     return udot[SPEED.U9 + wing]

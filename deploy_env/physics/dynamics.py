@@ -17,6 +17,7 @@ from numba import njit, prange
 
 from deploy_env.physics.aero import fuselage_aero, wing_aero
 from deploy_env.physics.kinematics import cross3, dcm_from_quaternion, wing_frames
+from deploy_env.physics.local import local_matrix
 from deploy_env.physics.params import PARAM
 from deploy_env.physics.state import NU, NX, SPEED, STATE
 from deploy_env.wind.field import wind_at
@@ -45,9 +46,10 @@ def _add_wrench(f, wing, lam, eta, r, arm, F, T):
 @njit(cache=True)
 def mass_matrix_and_forces_into(x, t, P, W, M, f):
     """Fill M (10, 10) and f (10) of M u' = f for the unconstrained 10-DOF system at (x, t)."""
-    # one allocation; the small vectors (its rows) and 3 x 3 frames (three rows each) below are
-    # views into it (row views: no reshape, which numba makes a call of)
-    buf = np.empty((28, 3))
+    # one work array on this function's stack (local.py); the small vectors (its rows) and
+    # 3 x 3 frames (three rows each) below are views into it (row views: no reshape, which
+    # numba makes a call of)
+    buf = local_matrix(28, 3)
     C = buf[0:3]
     CBp = buf[3:6]
     CB = buf[6:9]

@@ -35,10 +35,9 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
-from deploy_env.physics.cache import clear, new_cache
+from deploy_env.physics.cache import NCACHE, clear, new_cache
 from deploy_env.physics.constraints import (
     FREE,
     MODE_ENGAGED,
@@ -49,6 +48,7 @@ from deploy_env.physics.constraints import (
     transmission_slip_sign,
     transmission_torque,
 )
+from deploy_env.physics.local import local_array
 from deploy_env.physics.params import PARAM
 from deploy_env.physics.rk4 import rk4_from_k1
 from deploy_env.physics.state import NX, SPEED, STATE
@@ -293,8 +293,9 @@ def locate_crossing(k, x, t, h, ga, gb, P, W, mode, rigid, sched, turn, k1, yh, 
     ia = fa  # the Illinois-scaled end values of regula falsi
     ib = fb
     side = 0
-    y = np.empty(NX)
-    at_y = new_cache()
+    y = local_array(NX)
+    at_y = local_array(NCACHE)
+    clear(at_y)
     yb[:] = yh  # (a copy onto itself when yb is yh)
     wb = wh
     for _ in range(100):
@@ -396,9 +397,9 @@ def earliest_crossing(first, th, x, t, g0, g1, P, W, mode, rigid, sched, k1, ycu
     Located on (0, th] and repeated until no function has crossed before the cut.  ``ycut``,
     ``wcut``: the state at th and the work up to it, updated with the cut; returns the event,
     the cut and the work."""
-    g = np.empty(NE)
-    yk = np.empty(NX)
-    at_y = new_cache()
+    g = local_array(NE)
+    yk = local_array(NX)
+    at_y = local_array(NCACHE)
     for _ in range(NE):
         clear(at_y)
         all_events(ycut, t + th, P, W, mode, rigid, sched, g, at_y)

@@ -26,11 +26,12 @@ import numpy as np
 from numba import njit, prange
 
 from deploy_env.layout import packed_layout
-from deploy_env.physics.cache import CACHE, clear, new_cache
+from deploy_env.physics.cache import CACHE, NCACHE, clear, new_cache
 from deploy_env.physics.constraints import (
     FREE,
     LOCK,
     MODE_ENGAGED,
+    NMODE,
     STOP,
     TRANS_OFF,
     TRANS_SLIP_NEG,
@@ -60,6 +61,7 @@ from deploy_env.physics.events import (
     turns_back,
 )
 from deploy_env.physics.kinematics import euler_321
+from deploy_env.physics.local import local_array, local_ints
 from deploy_env.physics.params import PARAM
 from deploy_env.physics.rk4 import derivative, rk4_from_k1
 from deploy_env.physics.state import NU, NX, SPEED, STATE
@@ -147,7 +149,8 @@ def _impact(x, t, P, W, mode, rigid, met, J, seated, cache):
     (bit 1: B, bit 2: C; docs/MODEL.md 3.1).  A clutch of finite torque passes no impulse: the
     projection treats it as free, then it sticks or slips by the new rates."""
     if mode[MODE_ENGAGED] != TRANS_OFF and _finite_clutch(P):
-        trial = mode.copy()
+        trial = local_ints(NMODE)
+        trial[:] = mode
         trial[MODE_ENGAGED] = TRANS_SLIP_POS  # any slipping state: hinges independent
         impose_seating(x, t, P, W, trial, rigid, J, seated, cache)
         _clutch_from_rates(x, t, mode, met)
@@ -184,7 +187,7 @@ def _resolve_clutch(x, t, P, W, mode, rigid, met, cache):
             return False
         mode[MODE_ENGAGED] = TRANS_STICK
         if rel != 0.0:
-            J = np.empty(NU)
+            J = local_array(NU)
             impose(x, t, P, W, mode, rigid, J, cache)
             met[METRIC.TRANS_IMPULSE] += (
                 abs(J[SPEED.U9]) if mode[0] == FREE else abs(J[SPEED.U9 + 1])
@@ -220,7 +223,7 @@ def set_transmission(x, t, P, W, mode, met, engaged, cache=None):
         resolve_contacts(x, t, P, W, mode, rigid, met, cache)
         return
     mode[MODE_ENGAGED] = TRANS_STICK
-    J = np.empty(NU)
+    J = local_array(NU)
     du = abs(x[STATE.U + SPEED.U9] - x[STATE.U + SPEED.U9 + 1])
     impose(x, t, P, W, mode, rigid, J, cache)
     if du > 0.0:
@@ -249,7 +252,7 @@ def _stop_wing(x, t, P, W, mode, rigid, met, i, cache):
     """Plastic impact of wing i on its fold-back stop at q = 0; with the transmission engaged
     the other wing is stopped through it (that impulse counts as transmission impulse); a
     clutch of finite capacity lets it go on and slips."""
-    J = np.empty(NU)
+    J = local_array(NU)
     mode[i] = STOP
     _seat_hinge(x, mode, i, 0.0)
     clamps = mode[MODE_ENGAGED] != TRANS_OFF and not _finite_clutch(P)
@@ -265,7 +268,7 @@ def resolve_contacts(x, t, P, W, mode, rigid, met, cache=None):
     a stopped wing pulled outward is let go.  Called after every event and at launch."""
     if cache is None:
         cache = new_cache()
-    udot = np.empty(NU)
+    udot = local_array(NU)
     for _ in range(6):
         changed = _resolve_clutch(x, t, P, W, mode, rigid, met, cache)
         for i in range(2):
@@ -293,14 +296,15 @@ def apply_event(k, x, t, P, W, mode, rigid, met, cache=None):
     if cache is None:
         cache = new_cache()
     gamma0 = P[PARAM.GAMMA0]
-    J = np.empty(NU)
+    J = local_array(NU)
     if k < EV_STOP:
         # a rigid transmission clamps the other wing; a finite-torque clutch passes no impulse
         engaged = mode[MODE_ENGAGED] != TRANS_OFF and not _finite_clutch(P)
-        locking = np.zeros(2, dtype=np.bool_)
+        locking = local_ints(2)
+        locking[0] = locking[1] = 0
         for i in range(2):
             if mode[i] == FREE and (i == k - EV_LOCK or x[STATE.Q9 + i] >= gamma0 - LOCK_TOL):
-                locking[i] = True
+                locking[i] = 1
         seated = 0  # the locking wings are seated (docs/MODEL.md, "Stiff-wing locks")
         for i in range(2):
             if locking[i]:
@@ -344,13 +348,14 @@ def advance(x, mode, met, t, t_end, P, W, dt, sched, cache=None):
     if cache is None:
         cache = new_cache()
     rigid = P[PARAM.RIGID] > 0.5
-    g0 = np.empty(NE)
-    g1 = np.empty(NE)
-    xn = np.empty(NX)
-    k1 = np.empty(NX)
-    yk = np.empty(NX)  # the state at a located crossing
-    ycut = np.empty(NX)  # the state at the cut (the earliest crossing)
-    at_end = new_cache()  # the assembly at the sub-step's end, if its events needed one
+    g0 = local_array(NE)  # work arrays on this function's stack (local.py)
+    g1 = local_array(NE)
+    xn = local_array(NX)
+    k1 = local_array(NX)
+    yk = local_array(NX)  # the state at a located crossing
+    ycut = local_array(NX)  # the state at the cut (the earliest crossing)
+    at_end = local_array(NCACHE)  # the assembly at the sub-step's end, if its events needed one
+    clear(at_end)
     guard = 0
     fresh = False  # g0 must be evaluated (after an event or at the start)
     while t < t_end and guard < 1000000:

@@ -17,6 +17,7 @@ from numba import njit
 
 from deploy_env.physics.constraints import LOCK, MODE_ENGAGED
 from deploy_env.physics.integrator import METRIC, advance, set_transmission
+from deploy_env.physics.local import borrowed
 from deploy_env.physics.state import NX
 from deploy_env.physics.validity import invalid_reason, state_is_physical
 
@@ -120,6 +121,9 @@ def _rk4_records(
     Returns (validity code, t, full): code != 0 (``state_is_physical``) leaves x, mode and met
     at the last record; full: the record arrays are full (grow them and call again).  An
     exception of the core leaves the last record's state in ``last_*``."""
+    # views that own nothing (local.py): the loop's slices of them count no references
+    x, mode, met, P, W = borrowed(x), borrowed(mode), borrowed(met), borrowed(P), borrowed(W)
+    sched, cache, bounds = borrowed(sched), borrowed(cache), borrowed(bounds)
     n = count[0]
     while t < t_final - 1e-15:
         if n >= times.shape[0]:

@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
 from deploy_env.physics.cache import NCACHE, clear, new_cache
 from deploy_env.physics.constraints import accelerations, slip_sign
+from deploy_env.physics.local import local_array
 from deploy_env.physics.params import PARAM
 from deploy_env.physics.state import NX, SPEED, STATE
 
@@ -64,16 +64,19 @@ def rk4_step(x, t, h, P, W, mode, rigid, out, cache=None):
     0 when it does not slip.  ``cache``: the assembly cache of (x, t) (cache.py)."""
     if cache is None:
         cache = new_cache()
-    k1 = np.empty(NX)
+    k1 = local_array(NX)
     derivative(x, t, P, W, mode, rigid, k1, cache)
     return rk4_from_k1(x, t, h, P, W, mode, rigid, k1, out)
+
+
+_STAGES = 4 * NX + NCACHE  # k2, k3, k4, the stage state and its assembly cache
 
 
 @njit(cache=True)
 def rk4_from_k1(x, t, h, P, W, mode, rigid, k1, out):
     """:func:`rk4_step` given its first stage k1 = x'(x, t): every step that starts at (x, t),
     the full sub-step and each partial step of an event's location, shares it."""
-    buf = np.empty(4 * NX + NCACHE)
+    buf = local_array(_STAGES)
     k2 = buf[0:NX]
     k3 = buf[NX : 2 * NX]
     k4 = buf[2 * NX : 3 * NX]
