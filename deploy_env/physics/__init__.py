@@ -1,6 +1,7 @@
 """The physics layer: a pure, compiled model of the deployment (state in, state out).
 
-Modules, from the bottom up: ``geometry`` (hinge axes and stowed frames), ``params`` (the
+Modules, from the bottom up: ``local`` (work arrays on a compiled function's stack, views
+that own nothing), ``geometry`` (hinge axes and stowed frames), ``params`` (the
 parameter object and its packed layout), ``state`` (the packed state layout), ``kinematics``
 (attitude algebra and the wings' frames), ``aero`` (strip-theory wings, fuselage and tail),
 ``dynamics`` (M u' = f, note Eq. 5), ``constraints`` (imposition and relaxation, note Eqs. 3-8,
