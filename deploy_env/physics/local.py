@@ -80,14 +80,21 @@ def local_ints(n):
     return np.empty(n, dtype=np.int64)
 
 
-@overload(local_array, inline="always")
-def _local_array(n):
-    size = _literal_size("local_array's n", n)
+def _overload_vector(function, stack):
+    """The compiled form of ``function(n)``: a C-contiguous vector of n over ``stack``."""
 
-    def impl(n):
-        return carray(_stack_float64(size), (size,))
+    @overload(function, inline="always")
+    def compiled(n):
+        size = _literal_size(f"{function.__name__}'s n", n)
 
-    return impl
+        def impl(n):
+            return carray(stack(size), (size,))
+
+        return impl
+
+
+_overload_vector(local_array, _stack_float64)
+_overload_vector(local_ints, _stack_int64)
 
 
 @overload(local_matrix, inline="always")
@@ -98,16 +105,6 @@ def _local_matrix(rows, cols):
 
     def impl(rows, cols):
         return carray(_stack_float64(size), (r, c))
-
-    return impl
-
-
-@overload(local_ints, inline="always")
-def _local_ints(n):
-    size = _literal_size("local_ints's n", n)
-
-    def impl(n):
-        return carray(_stack_int64(size), (size,))
 
     return impl
 
