@@ -2,12 +2,11 @@
 
 ``np.empty`` in a compiled function allocates from the heap and counts references on every view
 of the result (an atomic increment and decrement each); the step of the environment made about
-30 such allocations per env-step and some 1,600 reference counts.  ``local_array(n)`` (float64,
-n), ``local_ints(n)`` (int64, n) and ``local_matrix(rows, cols)`` (float64, rows x cols, C
-order) are ``numba.carray``s over
-memory reserved in the entry block of the compiled function that calls them, as
-``numba.cuda.local.array`` is on a GPU: like ``np.empty``, their values are undefined until
-written.  The sizes must be compile-time constants (integer literals or module-level integer
+30 such allocations per env-step and some 1,600 reference counts.  ``local_array(n)``
+(float64, n), ``local_ints(n)`` (int64, n) and ``local_matrix(rows, cols)`` (float64, rows x
+cols, C order) are ``numba.carray``s over memory reserved in the entry block of the compiled
+function that calls them, as ``numba.cuda.local.array`` is on a GPU: like ``np.empty``, their
+values are undefined until written.  The sizes must be compile-time constants (integer literals or module-level integer
 constants); anything else is refused when the caller compiles.
 
 The rule of their use: a local array lives as long as the compiled function that made it.  It
@@ -31,7 +30,7 @@ from numba import carray, types
 from numba.core import errors
 from numba.extending import intrinsic, overload
 
-__all__ = ["borrowed", "borrowed_view", "data_pointer", "local_array", "local_ints", "local_matrix"]
+__all__ = ["borrowed", "borrowed_view", "local_array", "local_ints", "local_matrix"]
 
 
 def _literal_size(name, value):
@@ -110,7 +109,7 @@ def _local_matrix(rows, cols):
 
 
 @intrinsic
-def data_pointer(typingctx, arr):
+def _data_pointer(typingctx, arr):
     """The data pointer of an array (for ``numba.carray``)."""
     sig = types.CPointer(arr.dtype)(arr)
 
@@ -130,7 +129,7 @@ def _borrowed(a):
     if isinstance(a, types.Array) and a.ndim == 1 and a.layout == "C":
 
         def impl(a):
-            return carray(data_pointer(a), a.shape)
+            return carray(_data_pointer(a), a.shape)
 
         return impl
 
@@ -153,6 +152,6 @@ def _borrowed_view(buf, at, shape):
         raise errors.TypingError(f"borrowed_view needs a C-contiguous 1-D array, got {buf}")
 
     def view(buf, at, shape):
-        return carray(data_pointer(buf[at:]), shape)
+        return carray(_data_pointer(buf[at:]), shape)
 
     return view
