@@ -33,6 +33,7 @@ from deploy_env.envs.config import (
     validate_options,
 )
 from deploy_env.envs.episodes import step_episodes
+from deploy_env.envs.infos import add_infos
 from deploy_env.envs.observation import OBS_BOUND
 from deploy_env.envs.wing_deploy import check_render_mode, check_seed
 from deploy_env.physics.constraints import LOCK, MODE_ENGAGED
@@ -108,12 +109,18 @@ class BatchRunner:
             self.rngs[i], _ = seeding.np_random(seed)
         self.batch.reset_one(i, self.rngs[i], validate_options(options, self.config))
 
+    def _add_infos(self, infos: dict, env_infos: dict) -> dict:
+        """``infos`` with each sub-env's info of ``env_infos`` (index -> info dict, in order)
+        added as Gymnasium's ``_add_info`` adds them one at a time, in one pass
+        (:func:`~deploy_env.envs.infos.add_infos`)."""
+        return add_infos(infos, list(env_infos.values()), list(env_infos), self.n, self._add_info)
+
     def _add_scenarios(self, infos: dict, indices) -> dict:
         """The scenario of each freshly reset sub-env, as the single env's reset info has it."""
-        for i in indices:
-            scenario = public_scenario(self.batch.scenarios[i])
-            infos = self._add_info(infos, {"scenario": scenario}, int(i))
-        return infos
+        scenarios = self.batch.scenarios
+        return self._add_infos(
+            infos, {int(i): {"scenario": public_scenario(scenarios[i])} for i in indices}
+        )
 
     def _step_infos(self, masks: bool = True) -> dict:
         """The per-step info of every sub-env, batched; with Gymnasium's ``_key`` masks
@@ -205,18 +212,14 @@ class WingDeployVectorEnv(BatchRunner, VectorEnv):
         obs, reward, terminated, truncated = step.obs, step.reward, step.terminated, step.truncated
         done, ended, end_infos = step.done, step.ended, step.final
         if self.autoreset_mode == AutoresetMode.NEXT_STEP:
-            infos = self._step_infos()
-            for i, end in end_infos.items():
-                infos = self._add_info(infos, end, i)
+            infos = self._add_infos(self._step_infos(), end_infos)
             self._autoreset = done
             return obs, reward, terminated, truncated, self._add_scenarios(infos, reset_now)
         # SAME_STEP: the finished ones hand back their final obs and info (batched from each
         # one's single-env info, as SyncVectorEnv does), then reset now
         infos = {}
         if len(ended):
-            final = {}
-            for i, end in end_infos.items():
-                final = self._add_info(final, b.step_info(i) | end, i)
+            final = self._add_infos({}, {i: b.step_info(i) | end for i, end in end_infos.items()})
             infos = {
                 "final_obs": np.where(done[:, None], obs, 0.0).astype(np.float32),
                 "_final_obs": done.copy(),
