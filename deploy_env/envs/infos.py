@@ -5,9 +5,9 @@ info with ``VectorEnv._add_info(infos, info, i)``: every key becomes an array ov
 sub-environments with a boolean mask ``_key`` beside it, nested dicts recursively, and
 ``final_obs`` an object array.  The vector env adds the final info of every episode that ends
 and the scenario of every one that starts, and one call per sub-environment walks every key
-and allocates a mask per key whether one exists or not: at N = 1024 (about 11 episodes ending
-per step with random actions) the end infos took about 300 us of a step, about a sixth of the vector
-env's Python.
+and allocates a mask per key whether one exists or not: at N = 1024 (about 11 episodes
+ending per step with random actions) the end infos took about 300 us of a step, about a sixth
+of the vector env's Python.
 
 :func:`add_infos` gives the infos of several sub-environments in one pass per key, with the
 same result as calling ``VectorEnv._add_info`` for each in turn: the same keys in the same
