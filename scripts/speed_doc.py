@@ -42,6 +42,7 @@ REFS = {  # the versions compared with, as the tables name them
     "cf51d2c": "the wake's edges before they stopped at the floor",
     "bd39b09": "the resets before their seeds were hashed compiled",
     "e1bff52": "the step before its work arrays moved onto the stack",
+    "47fc5bb": "the vector env before its infos were batched",
 }
 TARGETS_AGAINST = (
     "b0f80f7"  # the speed targets are stated against the version before the full model
