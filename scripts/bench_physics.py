@@ -15,7 +15,8 @@ Measures, after a warm-up that triggers (or loads) the numba compilation:
 * where the time of (a) goes: RHS evaluations (M and f, constrained solve, the rest), event
   functions at step ends, and event location and application (the remainder);
 * what each term of the model costs (each row one more term off: the leeward wake, the body
-  flow field, the Munk loads, the aerodynamics): one assembly of M and f, and whole
+  flow field, the Munk loads, the aerodynamics): one assembly of M and f, one right-hand side
+  (released and engaged), and whole
   deployments and the vector env's step (``term_costs_whole``); the assemblies per env step by
   what asks for them (counted with the kernels run as plain Python);
 * the accuracy of RK4 at ``default_substep`` (stepped per 5 ms like the environment) against the
@@ -242,6 +243,18 @@ def _loop_derivative(x, P, W, mode, rigid, n):
     for i in range(n):
         derivative(x, 1e-9 * i, P, W, mode, rigid, xd)
         acc += xd[STATE.U + SPEED.U9]
+    return acc
+
+
+@njit
+def _loop_derivatives(X, P, W, mode, rigid, n):
+    """n right-hand sides (assembly, constrained solve, kinematics) at each of the states X."""
+    xd = np.empty(NX)
+    acc = 0.0
+    for i in range(n):
+        for j in range(X.shape[0]):
+            derivative(X[j], 1e-9 * i, P, W, mode, rigid, xd)
+            acc += xd[STATE.U + SPEED.U9]
     return acc
 
 
@@ -765,16 +778,25 @@ def term_costs(quick: bool) -> dict:
     r = simulate(p, Schedule.fixed_gamma(70.0), wind=(0.0, 10.0, 0.0), t_final=0.3)
     X = np.ascontiguousarray(r.states[:: max(1, len(r.states) // 40)])
     reps = 40 if quick else 200
-    rows = {}
-    for label, switches in TERM_SWITCHES:
-        P = p.replace(**switches).pack()
-        _loop_mass_forces(X, P, W, 2)
+
+    def per_state(loop, *args):  # CPU us per state, the best of 7
+        loop(X, *args[:-1], 2)
         best = math.inf
         for _ in range(7):
             c0 = time.process_time()
-            _loop_mass_forces(X, P, W, reps)
+            loop(X, *args)
             best = min(best, (time.process_time() - c0) / (reps * X.shape[0]))
-        rows[label] = 1e6 * best
+        return 1e6 * best
+
+    rows, derivatives = {}, {}
+    for label, switches in TERM_SWITCHES:
+        P = p.replace(**switches).pack()
+        rows[label] = per_state(_loop_mass_forces, P, W, reps)
+        derivatives[label] = {
+            key: per_state(_loop_derivatives, P, W, np.array([FREE, FREE, eng], np.int64),
+                           p.rigid, reps)
+            for key, eng in (("released", 0), ("engaged", 1))
+        }  # fmt: skip
     labels = [lab for lab, _ in TERM_SWITCHES]
     parts = {
         f"{labels[i]} -> {labels[i + 1]}": rows[labels[i]] - rows[labels[i + 1]]
@@ -789,6 +811,7 @@ def term_costs(quick: bool) -> dict:
         counts = json.loads(out.read_text())
     return {
         "mass_forces_us": rows,
+        "derivative_us": derivatives,
         "term_differences_us": parts,
         "n_states": int(X.shape[0]),
         "assemblies_per_env_step": counts,
@@ -801,9 +824,11 @@ def term_costs_whole(quick: bool) -> dict:
     another model, with trajectories of its own), one process, the rows interleaved in every
     round; medians over the rounds.  Per row: ``simulate`` from launch to both wings locked
     (gamma 70, 13 m/s sidewind, rigid and k = 500: CPU ms) and ``WingDeployVectorEnv`` at
-    N = 256, serial kernel, random actions, resets included (CPU us per env-step)."""
+    N = 256, serial kernel, random actions, resets included (CPU us per env-step), and of it
+    the compiled step's call (a CPU timer around it)."""
     import bench_env
 
+    from deploy_env.envs import batch
     from deploy_env.envs.vector import WingDeployVectorEnv
 
     rounds, reps, steps = (3, 5, 20) if quick else (8, 15, 40)
@@ -813,11 +838,25 @@ def term_costs_whole(quick: bool) -> dict:
         run = bench_env.cpu_per_call(lambda: simulate(params, schedule, wind=wind), reps)
         return lambda: 1e3 * run()
 
-    def vector(params):  # CPU us per env-step
+    kernel_s = [0.0]  # CPU seconds in the compiled step since the last vector run started
+    serial_step = batch._step_serial
+
+    def timed_kernel(*args):
+        c0 = time.process_time()
+        serial_step(*args)
+        kernel_s[0] += time.process_time() - c0
+
+    def vector(params):  # CPU us per env-step: (whole, the compiled step's)
         envs = WingDeployVectorEnv(num_envs=256, params=params)
         envs.reset(seed=0)
         run = bench_env.cpu_per_call(bench_env.batch_stepper(envs, 256), steps, 256)
-        return lambda: 1e6 * run()
+
+        def timed():
+            kernel_s[0] = 0.0
+            whole = run()
+            return 1e6 * whole, 1e6 * kernel_s[0] / (steps * 256)
+
+        return timed
 
     cases = {}
     for label, switches in TERM_SWITCHES[:WHOLE_TERM_ROWS]:
@@ -831,10 +870,21 @@ def term_costs_whole(quick: bool) -> dict:
         for run in row.values():
             run()
     samples = {label: {key: [] for key in row} for label, row in cases.items()}
-    for _ in range(rounds):
-        for label, row in cases.items():
-            for key, run in row.items():
-                samples[label][key].append(run())
+    kernel_key = "vector256_serial_kernel_us_per_env_step"
+    for row in samples.values():
+        row[kernel_key] = []
+    batch._step_serial = timed_kernel  # the batches look it up at each step
+    try:
+        for _ in range(rounds):
+            for label, row in cases.items():
+                for key, run in row.items():
+                    value = run()
+                    if isinstance(value, tuple):
+                        value, kernel = value
+                        samples[label][kernel_key].append(kernel)
+                    samples[label][key].append(value)
+    finally:
+        batch._step_serial = serial_step
     return {
         "rounds": rounds,
         "deployments_per_round": reps,
@@ -963,9 +1013,13 @@ def main(args):
         )
     terms = term_costs(args.quick)
     results["terms"] = terms
-    print("\nOne assembly of M and f (compiled, us per state; each row one more term off):")
+    print(
+        "\nOne assembly of M and f, and one right-hand side released / engaged (compiled, us per"
+        " state; each row one more term off):"
+    )
     for label, us in terms["mass_forces_us"].items():
-        print(f"  {label:32s} {us:6.2f}")
+        d = terms["derivative_us"][label]
+        print(f"  {label:32s} {us:6.2f}   {d['released']:6.2f} / {d['engaged']:6.2f}")
     terms["whole"] = whole = term_costs_whole(args.quick)
     print(
         "\nWhole deployments (gamma 70, 13 m/s; CPU ms) and the vector env's step (N = 256, "
@@ -975,6 +1029,7 @@ def main(args):
         print(
             f"  {label:32s} rigid {row['rigid_gamma70_sw13_ms']:6.3f}  k500 "
             f"{row['k500_gamma70_sw13_ms']:6.3f}  vector {row['vector256_serial_us_per_env_step']:6.2f}"
+            f" (compiled step {row['vector256_serial_kernel_us_per_env_step']:6.2f})"
         )
     for pol, row in terms["assemblies_per_env_step"].items():
         print(f"Assemblies per env step, {pol} actions: {row['total_per_step']:.2f}")

@@ -192,7 +192,7 @@ def terms_section() -> list[str]:
     lines = [
         "### Where the time goes",
         "",
-        "`python scripts/bench_physics.py --quick --out "
+        "`python scripts/bench_physics.py --out "
         "results/speed/bench_physics_terms.json`. One assembly of M and f (compiled, microseconds "
         f"per state over {t['n_states']} states of a deployment; each row one more term off):",
         "",
@@ -215,7 +215,7 @@ def terms_section() -> list[str]:
         lines.append(f"| {k} | " + " | ".join(f"{v:.2f}" for v in vals) + " |")
     tot = [t["assemblies_per_env_step"][p]["total_per_step"] for p in pols]
     lines.append("| **all** | " + " | ".join(f"**{v:.2f}**" for v in tot) + " |")
-    return lines + [""] + _whole_terms(t.get("whole"))
+    return lines + [""] + _whole_terms(t.get("whole")) + _vector_floor(t)
 
 
 def _whole_terms(whole: dict | None) -> list[str]:
@@ -235,10 +235,15 @@ def _whole_terms(whole: dict | None) -> list[str]:
         "(us per env-step) |",
         "|---|---:|---:|---:|",
     ]
+    kernel = "vector256_serial_kernel_us_per_env_step"
+    if kernel in whole["median"]["full model"]:
+        lines[-2] += " of it, the compiled step (us) |"
+        lines[-1] += "---:|"
     for label, row in whole["median"].items():
         lines.append(
             f"| {label} | {row['rigid_gamma70_sw13_ms']:.3f} | {row['k500_gamma70_sw13_ms']:.3f} "
             f"| {row['vector256_serial_us_per_env_step']:.2f} |"
+            + (f" {row[kernel]:.2f} |" if kernel in row else "")
         )
     ref = _load(f"bench_env_vs_{TARGETS_AGAINST}.json")
     if ref is not None:
@@ -250,6 +255,48 @@ def _whole_terms(whole: dict | None) -> list[str]:
             f"CPU second in its table above: at most {1e6 / (1.5 * rate):.1f} us per env-step.",
         ]
     return lines + [""]
+
+
+def _vector_floor(t: dict) -> list[str]:
+    """What the vector env's target asks of the physics: the compiled step's share of the
+    vector env's step and the step's right-hand sides (counted) at their measured cost, each a
+    lower bound of the step's CPU, against the target in the same units (from the table against
+    before the full model)."""
+    ref = _load(f"bench_env_vs_{TARGETS_AGAINST}.json")
+    whole = t.get("whole", {}).get("median", {}).get("full model", {})
+    kernel = whole.get("vector256_serial_kernel_us_per_env_step")
+    if "derivative_us" not in t or kernel is None or ref is None:
+        return []
+    vector = whole["vector256_serial_us_per_env_step"]
+    full, off = t["derivative_us"]["full model"], t["derivative_us"]["body flow field off"]
+    rhs, rhs_off = (sum(d.values()) / len(d) for d in (full, off))
+    counts = t["assemblies_per_env_step"]["random"]
+    n = counts["total_per_step"]
+    substeps = counts["per_step"]["RK4 stages 2-4"] / 3.0
+    target = 1e6 / (1.5 * ref["median_steps_per_cpu_s"]["ref"]["vector_256_serial"])
+    need = target / n
+    return [
+        "What the vector env's target asks of the physics (the same command): of the full "
+        f"model's {vector:.1f} us per env-step above, the compiled step takes {kernel:.1f} us, "
+        f"{kernel / target:.2f}x the target's {target:.1f} us before the Python side "
+        f"({vector - kernel:.1f} us) is counted. With random actions an env step takes "
+        f"{n:.2f} right-hand sides (the assembly of M and f, the constrained solve and the "
+        f"kinematics), {4 * substeps:.2f} for its {substeps:.2f} RK4 sub-steps of four and the "
+        "rest for its events (the located partial steps, the clutch's torque, the restarts "
+        f"after an event). One costs {rhs:.2f} us of CPU, compiled, over the states of the "
+        f"table's deployment (released {full['released']:.2f}, engaged "
+        f"{full['engaged']:.2f}; {rhs_off:.2f} us without the body flow field): {n * rhs:.1f} "
+        "us per env-step. At this count the target needs a right-hand side of at most "
+        f"{need:.2f} us, {need / rhs:.2f}x today's, where one without the body flow field "
+        f"costs {rhs_off:.2f} us. A policy that caused no event at all would still take four "
+        f"per step, {4 * rhs:.1f} us, "
+        + (
+            f"and leave {target - 4 * rhs:.1f} us for the rest."
+            if 4 * rhs < target
+            else "itself more than the target."
+        ),
+        "",
+    ]
 
 
 def step_section() -> list[str]:

@@ -26,3 +26,37 @@ def test_every_results_file_the_speed_page_names_exists():
     assert len(files) >= 5, named
     for name in files:
         assert (ROOT / name).is_file(), name
+
+
+def test_the_vector_floor_is_the_counted_right_hand_sides_at_their_cost(monkeypatch):
+    doc = _speed_doc()
+    ref = {"median_steps_per_cpu_s": {"ref": {"vector_256_serial": 100_000.0}}}
+    monkeypatch.setattr(doc, "_load", lambda name: ref)
+    terms = {
+        "derivative_us": {
+            "full model": {"released": 2.5, "engaged": 1.5},
+            "body flow field off": {"released": 1.25, "engaged": 0.75},
+        },
+        "assemblies_per_env_step": {
+            "random": {"total_per_step": 5.0, "per_step": {"RK4 stages 2-4": 3.3}}
+        },
+        "whole": {
+            "median": {
+                "full model": {
+                    "vector256_serial_us_per_env_step": 14.0,
+                    "vector256_serial_kernel_us_per_env_step": 12.0,
+                }
+            }
+        },
+    }
+    (text, blank) = doc._vector_floor(terms)
+    assert blank == ""
+    # 5 right-hand sides of 2 us against 1e6 / (1.5 x 100,000) = 6.7 us per env-step
+    for figure in ("model's 14.0 us per env-step above, the compiled step takes 12.0 us, 1.80x the target's 6.7 us before the Python side (2.0 us)", "takes 5.00 right-hand sides", "4.40 for its 1.10 RK4", "One costs 2.00 us", "(released 2.50, engaged 1.50; 1.00 us without", "field): 10.0 us per env-step", "at most 1.33 us, 0.67x today's", "four per step, 8.0 us, itself more than the target."):  # fmt: skip
+        assert figure in text, figure
+    terms["derivative_us"]["full model"] = {"released": 1.0, "engaged": 1.0}
+    assert "four per step, 4.0 us, and leave 2.7 us for the rest." in doc._vector_floor(terms)[0]
+    del terms["whole"]["median"]["full model"]["vector256_serial_kernel_us_per_env_step"]
+    assert doc._vector_floor(terms) == []
+    del terms["derivative_us"]
+    assert doc._vector_floor(terms) == []
