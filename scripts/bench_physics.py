@@ -606,7 +606,7 @@ def accuracy_sweep(quick):
                     c1 = time.perf_counter()
                     case = {"configuration": cfg, "wing": label, "gamma": gamma, "wind": wind}
                     try:
-                        b = _guarded_reference(p, sched, wind, CONTROL_DT)
+                        ref = _guarded_reference(p, sched, wind, CONTROL_DT)
                     except EventStorm as e:
                         case.update(reference="event storm: " + str(e), rk4_success=a.success)
                         cases.append(case)
@@ -616,19 +616,19 @@ def accuracy_sweep(quick):
                         rk4_s=c1 - c0,
                         reference_s=c2 - c1,
                         rk4_success=a.success,
-                        reference_success=b.success,
+                        reference_success=ref.success,
                     )
                     errs = {}
                     for name in ("t_B", "t_C"):
-                        va, vb = getattr(a, name), getattr(b, name)
+                        va, vb = getattr(a, name), getattr(ref, name)
                         if va is not None and vb is not None:
                             errs[name] = abs(va - vb)
                         elif (va is None) != (vb is None):
                             errs[name] = math.inf
                     for name in ("I_B", "I_C"):
-                        va, vb = getattr(a, name), getattr(b, name)
+                        va, vb = getattr(a, name), getattr(ref, name)
                         errs[name] = abs(va - vb) / max(abs(vb), 1e-12) if vb or va else 0.0
-                    errs["peak_roll_deg"] = abs(a.peak_roll_deg - b.peak_roll_deg)
+                    errs["peak_roll_deg"] = abs(a.peak_roll_deg - ref.peak_roll_deg)
                     case["errors"] = errs
                     for w_key, names in (
                         ("t_lock_s", ("t_B", "t_C")),
@@ -825,11 +825,14 @@ def term_costs_whole(quick: bool) -> dict:
     round; medians over the rounds.  Per row: ``simulate`` from launch to both wings locked
     (gamma 70, 13 m/s sidewind, rigid and k = 500: CPU ms) and ``WingDeployVectorEnv`` at
     N = 256, serial kernel, random actions, resets included (CPU us per env-step), and of it
-    the compiled step's call (a CPU timer around it)."""
+    the batch's step (``DeploymentBatch.step``: the compiled call and its outputs' arrays; a
+    CPU timer around it)."""
     import bench_env
 
-    from deploy_env.envs import batch
+    from deploy_env.envs import batch as batch_layer
     from deploy_env.envs.vector import WingDeployVectorEnv
+
+    batches = batch_layer.DeploymentBatch
 
     rounds, reps, steps = (3, 5, 20) if quick else (8, 15, 40)
     schedule, wind = Schedule.fixed_gamma(70.0), (0.0, 13.0, 0.0)
@@ -838,13 +841,14 @@ def term_costs_whole(quick: bool) -> dict:
         run = bench_env.cpu_per_call(lambda: simulate(params, schedule, wind=wind), reps)
         return lambda: 1e3 * run()
 
-    kernel_s = [0.0]  # CPU seconds in the compiled step since the last vector run started
-    serial_step = batch._step_serial
+    kernel_s = [0.0]  # CPU seconds in the batch's step since the last vector run started
+    batch_step = batches.step
 
-    def timed_kernel(*args):
+    def timed_kernel(self, actions, active):
         c0 = time.process_time()
-        serial_step(*args)
+        result = batch_step(self, actions, active)
         kernel_s[0] += time.process_time() - c0
+        return result
 
     def vector(params):  # CPU us per env-step: (whole, the compiled step's)
         envs = WingDeployVectorEnv(num_envs=256, params=params)
@@ -873,7 +877,7 @@ def term_costs_whole(quick: bool) -> dict:
     kernel_key = "vector256_serial_kernel_us_per_env_step"
     for row in samples.values():
         row[kernel_key] = []
-    batch._step_serial = timed_kernel  # the batches look it up at each step
+    batches.step = timed_kernel
     try:
         for _ in range(rounds):
             for label, row in cases.items():
@@ -884,7 +888,7 @@ def term_costs_whole(quick: bool) -> dict:
                         samples[label][kernel_key].append(kernel)
                     samples[label][key].append(value)
     finally:
-        batch._step_serial = serial_step
+        batches.step = batch_step
     return {
         "rounds": rounds,
         "deployments_per_round": reps,
@@ -993,10 +997,10 @@ def main(args):
                 f" | solve {r['constrained_solve_compiled_us']:5.2f} | RK4 step "
                 f"{r['rk4_step_compiled_us']:6.2f} | events {r['event_functions_compiled_us']:5.2f}"
             )
-        b = row["derivative_batch_us_per_state"]
+        per_size = row["derivative_batch_us_per_state"]
         print(
             f"  {label:5s} derivative_batch per state: "
-            + ", ".join(f"N={n}: {v:.2f}" for n, v in b.items())
+            + ", ".join(f"N={n}: {v:.2f}" for n, v in per_size.items())
         )
 
     deploy = bench_deployment(args.quick)

@@ -237,7 +237,7 @@ def _whole_terms(whole: dict | None) -> list[str]:
     ]
     kernel = "vector256_serial_kernel_us_per_env_step"
     if kernel in whole["median"]["full model"]:
-        lines[-2] += " of it, the compiled step (us) |"
+        lines[-2] += " of it, the batch's compiled step (us) |"
         lines[-1] += "---:|"
     for label, row in whole["median"].items():
         lines.append(
@@ -277,7 +277,8 @@ def _vector_floor(t: dict) -> list[str]:
     need = target / n
     return [
         "What the vector env's target asks of the physics (the same command): of the full "
-        f"model's {vector:.1f} us per env-step above, the compiled step takes {kernel:.1f} us, "
+        f"model's {vector:.1f} us per env-step above, the batch's compiled step (its call and "
+        f"output arrays, timed inside the vector env) takes {kernel:.1f} us, "
         f"{kernel / target:.2f}x the target's {target:.1f} us before the Python side "
         f"({vector - kernel:.1f} us) is counted. With random actions an env step takes "
         f"{n:.2f} right-hand sides (the assembly of M and f, the constrained solve and the "

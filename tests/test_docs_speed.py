@@ -52,7 +52,7 @@ def test_the_vector_floor_is_the_counted_right_hand_sides_at_their_cost(monkeypa
     (text, blank) = doc._vector_floor(terms)
     assert blank == ""
     # 5 right-hand sides of 2 us against 1e6 / (1.5 x 100,000) = 6.7 us per env-step
-    for figure in ("model's 14.0 us per env-step above, the compiled step takes 12.0 us, 1.80x the target's 6.7 us before the Python side (2.0 us)", "takes 5.00 right-hand sides", "4.40 for its 1.10 RK4", "One costs 2.00 us", "(released 2.50, engaged 1.50; 1.00 us without", "field): 10.0 us per env-step", "at most 1.33 us, 0.67x today's", "four per step, 8.0 us, itself more than the target."):  # fmt: skip
+    for figure in ("model's 14.0 us per env-step above, the batch's compiled step (its call and output arrays, timed inside the vector env) takes 12.0 us, 1.80x the target's 6.7 us before the Python side (2.0 us)", "takes 5.00 right-hand sides", "4.40 for its 1.10 RK4", "One costs 2.00 us", "(released 2.50, engaged 1.50; 1.00 us without", "field): 10.0 us per env-step", "at most 1.33 us, 0.67x today's", "four per step, 8.0 us, itself more than the target."):  # fmt: skip
         assert figure in text, figure
     terms["derivative_us"]["full model"] = {"released": 1.0, "engaged": 1.0}
     assert "four per step, 4.0 us, and leave 2.7 us for the rest." in doc._vector_floor(terms)[0]
