@@ -55,7 +55,11 @@ def _load(name: str) -> dict | None:
 
 
 def _load_text(doc: dict) -> str:
-    a, b = doc.get("loadavg_start"), doc.get("loadavg_end")
+    """The one-minute load averages at a run's start and end (the bench scripts' own keys, or
+    ``bench_physics.py``'s in its ``meta``)."""
+    meta = doc.get("meta", {})
+    a = doc.get("loadavg_start", meta.get("load_average_start"))
+    b = doc.get("loadavg_end", meta.get("load_average_end"))
     return f"load average {a[0]:.2f} at the start, {b[0]:.2f} at the end" if a and b else ""
 
 
@@ -193,14 +197,19 @@ def terms_section() -> list[str]:
         "### Where the time goes",
         "",
         "`python scripts/bench_physics.py --out "
-        "results/speed/bench_physics_terms.json`. One assembly of M and f (compiled, microseconds "
-        f"per state over {t['n_states']} states of a deployment; each row one more term off):",
+        f"results/speed/bench_physics_terms.json` ({_load_text(doc)}). One assembly "
+        "of M and f and one right-hand side (the assembly, the constrained solve and the "
+        f"kinematics; compiled, microseconds per state over {t['n_states']} states of a "
+        "deployment; each row one more term off):",
         "",
-        "| model | M and f (us) |",
-        "|---|---:|",
+        "| model | M and f (us) | right-hand side, released / engaged (us) |",
+        "|---|---:|---:|",
     ]
+    rhs = t.get("derivative_us", {})
     for label, us in t["mass_forces_us"].items():
-        lines.append(f"| {label} | {us:.2f} |")
+        d = rhs.get(label)
+        both = "-" if d is None else f"{d['released']:.2f} / {d['engaged']:.2f}"
+        lines.append(f"| {label} | {us:.2f} | {both} |")
     lines += ["", "Assemblies of M and f per env step (counted, 600 steps of `WingDeploy-v2`):", ""]
     pols = list(t["assemblies_per_env_step"])
     lines += ["| asked for by | " + " | ".join(f"{p} actions" for p in pols) + " |"]
