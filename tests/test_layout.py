@@ -177,7 +177,8 @@ _FILES = {str(p.relative_to(ROOT)) for p in SCANNED}
 INSTRUMENTS = {
     "scripts/profile_training.py": "times DeploymentBatch's step, reset and observe in a run",
     "scripts/bench_env.py": "times every compiled function the batch module calls",
-    "scripts/bench_physics.py": "counts the mass-matrix assemblies by caller (no JIT)",
+    "scripts/bench_physics.py": "counts the mass-matrix assemblies by caller (no JIT) and "
+    "times DeploymentBatch's step inside the vector env",
 }
 """Measurement tools that wrap a library function for the duration of a measurement and put it
 back: the library has no timing hooks, and they change no result.  Nothing else may assign."""
