@@ -643,8 +643,6 @@ def term_costs_whole(quick: bool) -> dict:
     from deploy_env.envs import batch as batch_layer
     from deploy_env.envs.vector import WingDeployVectorEnv
 
-    batches = batch_layer.DeploymentBatch
-
     rounds, reps, steps = (3, 5, 20) if quick else (8, 15, 40)
     schedule, wind = Schedule.fixed_gamma(70.0), (0.0, 13.0, 0.0)
 
@@ -653,7 +651,7 @@ def term_costs_whole(quick: bool) -> dict:
         return lambda: 1e3 * run()
 
     kernel_s = [0.0]  # CPU seconds in the batch's step since the last vector run started
-    batch_step = batches.step
+    batch_step = batch_layer.DeploymentBatch.step
 
     def timed_kernel(self, actions, active):
         c0 = time.process_time()
@@ -688,7 +686,7 @@ def term_costs_whole(quick: bool) -> dict:
     kernel_key = "vector256_serial_kernel_us_per_env_step"
     for row in samples.values():
         row[kernel_key] = []
-    batches.step = timed_kernel
+    batch_layer.DeploymentBatch.step = timed_kernel
     try:
         for _ in range(rounds):
             for label, row in cases.items():
@@ -699,7 +697,7 @@ def term_costs_whole(quick: bool) -> dict:
                         samples[label][kernel_key].append(kernel)
                     samples[label][key].append(value)
     finally:
-        batches.step = batch_step
+        batch_layer.DeploymentBatch.step = batch_step
     return {
         "rounds": rounds,
         "deployments_per_round": reps,

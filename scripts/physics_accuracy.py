@@ -32,9 +32,12 @@ class EventStorm(RuntimeError):
 
 
 def _guarded_reference(p, sched, wind, rec, limit=2000):
-    """simulate(method='reference') with a cap on the number of events (it can chatter)."""
-    mod = sys.modules["deploy_env.physics.simulate"]
-    original = mod.apply_event
+    """simulate(method='reference') with a cap on the number of events (it can chatter): the
+    simulate module's ``apply_event`` wrapped for the run and put back (the package's
+    ``deploy_env.physics.simulate`` is the function, so the module is taken from
+    ``sys.modules``)."""
+    simulate_module = sys.modules["deploy_env.physics.simulate"]
+    original = simulate_module.apply_event
     count = [0]
 
     def guarded(k, x, t, *a):
@@ -43,11 +46,11 @@ def _guarded_reference(p, sched, wind, rec, limit=2000):
             raise EventStorm(f"{count[0]} events, t = {t:.9f}")
         return original(k, x, t, *a)
 
-    mod.apply_event = guarded
+    simulate_module.apply_event = guarded
     try:
         return simulate(p, sched, wind=wind, record_interval=rec, method="reference")
     finally:
-        mod.apply_event = original
+        simulate_module.apply_event = original
 
 
 def accuracy_sweep(quick):
