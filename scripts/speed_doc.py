@@ -254,16 +254,28 @@ def _whole_terms(whole: dict | None) -> list[str]:
             f"| {row['vector256_serial_us_per_env_step']:.2f} |"
             + (f" {row[kernel]:.2f} |" if kernel in row else "")
         )
-    ref = _load(f"bench_env_vs_{TARGETS_AGAINST}.json")
-    if ref is not None:
-        rate = ref["median_steps_per_cpu_s"]["ref"]["vector_256_serial"]
+    target = _vector_target()
+    if target is not None:
+        factor, rate, us = target
         lines += [
             "",
             "The targets in these units: k = 500 at most 3 ms; the vector env at N = 256 at "
-            f"least 1.5x the version before the full model, which ran {rate:,.0f} env-steps per "
-            f"CPU second in its table above: at most {1e6 / (1.5 * rate):.1f} us per env-step.",
+            f"least {factor:g}x the version before the full model, which ran {rate:,.0f} env-steps "
+            f"per CPU second in its table above: at most {us:.1f} us per env-step.",
         ]
     return lines + [""]
+
+
+def _vector_target() -> tuple[float, float, float] | None:
+    """The vector env's target in CPU per env-step, from the table against the version before
+    the full model: (its factor, that version's env-steps per CPU second, the target's us per
+    env-step), or None without that table."""
+    ref = _load(f"bench_env_vs_{TARGETS_AGAINST}.json")
+    if ref is None:
+        return None
+    factor = ref["targets"]["vector_256_serial_vs_ref"]["target"]
+    rate = ref["median_steps_per_cpu_s"]["ref"]["vector_256_serial"]
+    return factor, rate, 1e6 / (factor * rate)
 
 
 def _vector_floor(t: dict) -> list[str]:
@@ -271,18 +283,18 @@ def _vector_floor(t: dict) -> list[str]:
     vector env's step and the step's right-hand sides (counted) at their measured cost, each a
     lower bound of the step's CPU, against the target in the same units (from the table against
     before the full model)."""
-    ref = _load(f"bench_env_vs_{TARGETS_AGAINST}.json")
+    vector_target = _vector_target()
     whole = t.get("whole", {}).get("median", {}).get("full model", {})
     kernel = whole.get("vector256_serial_kernel_us_per_env_step")
-    if "derivative_us" not in t or kernel is None or ref is None:
+    if "derivative_us" not in t or kernel is None or vector_target is None:
         return []
+    target = vector_target[2]
     vector = whole["vector256_serial_us_per_env_step"]
     full, off = t["derivative_us"]["full model"], t["derivative_us"]["body flow field off"]
     rhs, rhs_off = (sum(d.values()) / len(d) for d in (full, off))
     counts = t["assemblies_per_env_step"]["random"]
     n = counts["total_per_step"]
     substeps = counts["per_step"]["RK4 stages 2-4"] / 3.0
-    target = 1e6 / (1.5 * ref["median_steps_per_cpu_s"]["ref"]["vector_256_serial"])
     need = target / n
     return [
         "What the vector env's target asks of the physics (the same command): of the full "

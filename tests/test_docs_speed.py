@@ -30,7 +30,10 @@ def test_every_results_file_the_speed_page_names_exists():
 
 def test_the_vector_floor_is_the_counted_right_hand_sides_at_their_cost(monkeypatch):
     doc = _speed_doc()
-    ref = {"median_steps_per_cpu_s": {"ref": {"vector_256_serial": 100_000.0}}}
+    ref = {
+        "targets": {"vector_256_serial_vs_ref": {"target": 1.5}},
+        "median_steps_per_cpu_s": {"ref": {"vector_256_serial": 100_000.0}},
+    }
     monkeypatch.setattr(doc, "_load", lambda name: ref)
     terms = {
         "derivative_us": {
