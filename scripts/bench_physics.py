@@ -243,16 +243,6 @@ TARGET_ELASTIC_S = 3e-3
 
 # ----------------------------------------------------------------------------- compiled loops
 @njit
-def _loop_derivative(x, P, W, mode, rigid, n):
-    xd = np.empty(NX)
-    acc = 0.0
-    for i in range(n):
-        derivative(x, 1e-9 * i, P, W, mode, rigid, xd)
-        acc += xd[STATE.U + SPEED.U9]
-    return acc
-
-
-@njit
 def _loop_derivatives(X, P, W, mode, rigid, n):
     """n right-hand sides (assembly, constrained solve, kinematics) at each of the states X."""
     xd = np.empty(NX)
@@ -403,7 +393,7 @@ def bench_rhs(quick):
             xd = np.empty(NX)
             row[key] = {
                 "derivative_compiled_us": 1e6
-                * _per_call_compiled(_loop_derivative, (x, P, W, mode, p.rigid)),
+                * _per_call_compiled(_loop_derivatives, (x[None, :], P, W, mode, p.rigid)),
                 "derivative_python_us": 1e6
                 * _per_call_python(
                     lambda x=x, mode=mode, P=P, rigid=p.rigid, xd=xd: derivative(
