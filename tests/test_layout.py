@@ -179,6 +179,8 @@ INSTRUMENTS = {
     "scripts/bench_env.py": "times every compiled function the batch module calls",
     "scripts/bench_physics.py": "counts the mass-matrix assemblies by caller (no JIT) and "
     "times DeploymentBatch's step inside the vector env",
+    "scripts/physics_accuracy.py": "caps the reference integration's events (simulate's "
+    "apply_event wrapped)",
 }
 """Measurement tools that wrap a library function for the duration of a measurement and put it
 back: the library has no timing hooks, and they change no result.  Nothing else may assign."""
@@ -235,45 +237,192 @@ def test_nothing_imports_a_private_name_of_another_module():
     assert not found, found
 
 
-def _root_name(node):
-    while isinstance(node, ast.Attribute):
-        node = node.value
-    return node.id if isinstance(node, ast.Name) else None
+_PASS_THROUGH = {"zip", "enumerate", "list", "tuple", "reversed", "sorted", "iter"}
+"""Builtins whose result holds what their arguments refer to: a name bound from
+``zip(classes, ...)`` still refers to a project object (as one bound from ``getattr(module,
+name)`` does, through its first argument only)."""
+
+
+def _project_module_string(node) -> bool:
+    return (
+        isinstance(node, ast.Constant)
+        and isinstance(node.value, str)
+        and node.value.split(".")[0] in PROJECT
+    )
+
+
+def _refers(expr, bound: set) -> bool:
+    """Whether ``expr`` evaluates to (or holds) a bound name's object: the name itself, an
+    attribute or item of it, a display or comprehension over it, a pass-through builtin of it,
+    ``sys.modules[...]`` / ``sys.modules.get(...)`` / ``importlib.import_module(...)`` of a
+    project module.  Not the result of another call: that is a new object (an instance)."""
+    if isinstance(expr, ast.Name):
+        return expr.id in bound
+    if isinstance(expr, ast.Attribute):
+        return _refers(expr.value, bound)
+    if isinstance(expr, ast.Subscript):
+        if ast.unparse(expr.value) == "sys.modules" and _project_module_string(expr.slice):
+            return True
+        return _refers(expr.value, bound)
+    if isinstance(expr, ast.Call):
+        func = ast.unparse(expr.func)
+        if func in ("sys.modules.get", "importlib.import_module"):
+            return bool(expr.args) and _project_module_string(expr.args[0])
+        if func == "getattr":
+            return bool(expr.args) and _refers(expr.args[0], bound)
+        if func in _PASS_THROUGH:
+            return any(_refers(a, bound) for a in expr.args)
+        return False
+    if isinstance(expr, ast.Tuple | ast.List | ast.Set):
+        return any(_refers(e, bound) for e in expr.elts)
+    if isinstance(expr, ast.Dict):
+        return any(_refers(v, bound) for v in expr.values)
+    if isinstance(expr, ast.ListComp | ast.SetComp | ast.GeneratorExp):
+        return _refers(expr.elt, bound) or any(_refers(g.iter, bound) for g in expr.generators)
+    if isinstance(expr, ast.DictComp):
+        return _refers(expr.value, bound) or any(_refers(g.iter, bound) for g in expr.generators)
+    if isinstance(expr, ast.IfExp):
+        return _refers(expr.body, bound) or _refers(expr.orelse, bound)
+    if isinstance(expr, ast.BoolOp):
+        return any(_refers(v, bound) for v in expr.values)
+    if isinstance(expr, ast.Starred):
+        return _refers(expr.value, bound)
+    if isinstance(expr, ast.NamedExpr):
+        return _refers(expr.value, bound)
+    return False
+
+
+def _bindings(tree):
+    """(target, value) of every binding of names in the module: assignments, ``for`` and
+    comprehension targets (bound from what they iterate), ``with ... as`` and ``:=``."""
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Assign):
+            for t in node.targets:
+                yield t, node.value
+        elif isinstance(node, ast.AugAssign | ast.AnnAssign) and node.value is not None:
+            yield node.target, node.value
+        elif isinstance(node, ast.NamedExpr):
+            yield node.target, node.value
+        elif isinstance(node, ast.For | ast.AsyncFor | ast.comprehension):
+            yield node.target, node.iter
+        elif isinstance(node, ast.With | ast.AsyncWith):
+            for item in node.items:
+                if item.optional_vars is not None:
+                    yield item.optional_vars, item.context_expr
+
+
+def _bound_names(target):
+    """The names a binding target binds: itself, or the names of a tuple or list of targets
+    (not the names inside an attribute or item target, which bind nothing)."""
+    if isinstance(target, ast.Name):
+        return [target.id]
+    if isinstance(target, ast.Starred):
+        return _bound_names(target.value)
+    if isinstance(target, ast.Tuple | ast.List):
+        return [n for t in target.elts for n in _bound_names(t)]
+    return []
+
+
+def _aliases(tree, imported: set) -> set:
+    """The imported project names and every name bound, directly or through others, from an
+    expression that refers to one (:func:`_refers`), to a fixed point; names are not scoped
+    (a name bound so anywhere in the file counts everywhere)."""
+    bound = set(imported)
+    bindings = list(_bindings(tree))
+    while True:
+        new = {
+            name
+            for target, value in bindings
+            if _refers(value, bound)
+            for name in _bound_names(target)
+            if name not in bound
+        }
+        if not new:
+            return bound
+        bound |= new
+
+
+def assigned_attributes(source: str, imported: set) -> list[tuple[int, str]]:
+    """(line, target) of every attribute set, deleted or setattr()'d on a project object in
+    ``source``: on one of the ``imported`` names or on an alias of one (:func:`_aliases`)."""
+    tree = ast.parse(source)
+    bound = _aliases(tree, imported)
+    found = []
+    for node in ast.walk(tree):
+        targets = []
+        if isinstance(node, ast.Assign):
+            targets = node.targets
+        elif isinstance(node, ast.AugAssign | ast.AnnAssign):
+            targets = [node.target]
+        elif isinstance(node, ast.Delete):
+            targets = node.targets
+        elif (
+            isinstance(node, ast.Call)
+            and isinstance(node.func, ast.Name)
+            and node.func.id in ("setattr", "delattr")
+            and node.args
+        ):
+            targets = [ast.Attribute(value=node.args[0], attr="?")]
+        for t in targets:
+            for tt in t.elts if isinstance(t, ast.Tuple | ast.List) else [t]:
+                if isinstance(tt, ast.Attribute) and _refers(tt.value, bound):
+                    found.append((node.lineno, ast.unparse(tt)))
+    return found
 
 
 def test_no_module_assigns_another_modules_attribute():
     """Outside the tests no code sets, deletes or setattr()s an attribute of an imported
-    project module or of a name imported from one (a class, a function): an experiment takes
-    the library's parameters (a training-scenario source, ...) instead of replacing its parts.
-    Third-party configuration hooks (``numba.config.CACHE_DIR``, ``threading.excepthook``) are
-    those libraries' documented interfaces and not scanned."""
+    project module or of a name imported from one (a class, a function), directly or through
+    an alias (a name bound from one, ``sys.modules[...]``, a loop over a list of them): an
+    experiment takes the library's parameters (a training-scenario source, ...) instead of
+    replacing its parts.  Third-party configuration hooks (``numba.config.CACHE_DIR``,
+    ``threading.excepthook``) are those libraries' documented interfaces and not scanned."""
     found = []
     for path in SCANNED:
         rel = str(path.relative_to(ROOT))
         imported = {local for _, _, _, local in _project_imports(path)}
-        for node in ast.walk(ast.parse(path.read_text())):
-            targets = []
-            if isinstance(node, ast.Assign):
-                targets = node.targets
-            elif isinstance(node, ast.AugAssign | ast.AnnAssign):
-                targets = [node.target]
-            elif isinstance(node, ast.Delete):
-                targets = node.targets
-            elif (
-                isinstance(node, ast.Call)
-                and isinstance(node.func, ast.Name)
-                and node.func.id in ("setattr", "delattr")
-                and node.args
-            ):
-                targets = [ast.Attribute(value=node.args[0], attr="?")]
-            for t in targets:
-                for tt in t.elts if isinstance(t, ast.Tuple | ast.List) else [t]:
-                    if isinstance(tt, ast.Attribute) and _root_name(tt) in imported:
-                        found.append(f"{rel}:{node.lineno} {ast.unparse(tt)}")
+        found += [
+            f"{rel}:{line} {t}" for line, t in assigned_attributes(path.read_text(), imported)
+        ]
         if rel in INSTRUMENTS:
             assert any(f.startswith(rel) for f in found), f"{rel} no longer assigns: drop it"
             found = [f for f in found if not f.startswith(rel)]
     assert not found, found
+
+
+@pytest.mark.parametrize(
+    "source",
+    [
+        "import m\nm.f = 1",
+        "from m import C\nsetattr(C, 'step', 1)",
+        "from m import C\nk = C\nk.step = 1",
+        "import sys\nmod = sys.modules['deploy_env.physics.simulate']\nmod.apply_event = 1",
+        "import importlib\nmod = importlib.import_module('deploy_env.envs')\ndel mod.x",
+        "from m import A, B\nfor cls in (A, B):\n    cls.x = 1",
+        "from m import A\npairs = [(A, 'x')]\nfor cls, name in zip(pairs, pairs):\n"
+        "    setattr(cls[0], name, 1)",
+        "from m import A\norig = [(c, getattr(c, 'x')) for c in [A]]\n"
+        "for c, f in orig:\n    c.x = f",
+        "from m import A\nwith A as a:\n    a.x = 1",
+    ],
+)
+def test_assigned_attributes_sees_aliases(source):
+    """The rule above finds an assignment through every kind of alias it claims to follow."""
+    assert assigned_attributes(source, {"m", "C", "A", "B"}), source
+
+
+@pytest.mark.parametrize(
+    "source",
+    [
+        "from m import C\nenv = C()\nenv.x = 1",  # an instance, not the class
+        "import sys\nmod = sys.modules['numba']\nmod.x = 1",  # not a project module
+        "from m import C\nd = {}\nd['k'] = C",  # the dict is the script's own
+        "from m import C\nk = C\nobj = k(1)\nobj.x = 1",  # an instance made through an alias
+    ],
+)
+def test_assigned_attributes_leaves_own_objects(source):
+    """Instances of project classes and the script's own containers are the script's."""
+    assert not assigned_attributes(source, {"m", "C"}), source
 
 
 # ---- DeploymentBatch's public surface --------------------------------------------------------
