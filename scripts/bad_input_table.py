@@ -91,9 +91,18 @@ def _cell(text: str) -> str:
     return _TMP.sub("<tmp>", " ".join(str(text).split())).replace("|", "\\|")
 
 
+COMMAND_LINE_KINDS = {"Refused", "CommandError"}
+"""The test files' names for a command line's refusal (its exit status and stderr line)."""
+
+
+def _kinds_text(kinds: set, last: str = "or") -> str:
+    names = [f"`{k}`" for k in sorted(kinds)]
+    return ", ".join(names[:-1]) + f" {last} " + names[-1] if len(names) > 1 else "".join(names)
+
+
 def table(cases: dict[str, list]) -> tuple[str, int]:
     """The markdown document and the number of rows; ValueError if a row is not refused."""
-    rows, count = [], 0
+    rows, count, kinds = [], 0, set()
     sections = []
     for name, items in cases.items():
         if isinstance(items, dict):
@@ -112,6 +121,7 @@ def table(cases: dict[str, list]) -> tuple[str, int]:
             except exc as err:
                 rows.append(f"| {_cell(what)} | `{type(err).__name__}` | {_cell(err)} |")
                 count += 1
+                kinds.add(type(err).__name__)
             except Exception as err:  # noqa: BLE001  (reported, not hidden)
                 raise ValueError(
                     f"{heading}: {what!r} raised {type(err).__name__}, not {exc.__name__}: {err}"
@@ -130,8 +140,10 @@ def table(cases: dict[str, list]) -> tuple[str, int]:
         "## Count",
         "",
         f"{count} bad inputs over {len(cases)} test files, all {count} refused with the message "
-        "shown (a ValueError, TypeError, RuntimeError or AttributeError naming the argument, "
-        "or, for the command lines, one line on stderr and exit status 2).",
+        f"shown: the library raises {_kinds_text(kinds - COMMAND_LINE_KINDS)} naming the "
+        "argument; a command line (the tests' "
+        f"{_kinds_text(kinds & COMMAND_LINE_KINDS, 'or')}) prints one line on stderr and exits "
+        "with status 2.",
     ]
     return "\n".join(head + rows + foot) + "\n", count
 

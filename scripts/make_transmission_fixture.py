@@ -66,7 +66,9 @@ def run_cases() -> dict:
 
 
 def main(argv=None) -> int:
-    ap = cli.Parser(description=__doc__.split("\n\n")[0])
+    ap = cli.Parser(
+        prog="scripts/make_transmission_fixture.py", description=__doc__.split("\n\n")[0]
+    )
     ap.add_argument("--out", type=cli.output_file, default=OUT, help="the fixture (.npz)")
     args = ap.parse_args(argv)
     arrays = {}

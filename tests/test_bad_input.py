@@ -230,10 +230,10 @@ BAD_INPUT_CASES += [
         r"control_dt.*s.*'0.005'",
     ),
     (
-        "control_dt longer than the deadline",
+        "control_dt longer than the shortest deadline",
         lambda: _make(deadline=0.05, control_dt=0.05 + 1e-3),
         ValueError,
-        r"control_dt.*\[0.001, 0.05\]|control_dt must be <= deadline",
+        r"control_dt.*\[0.001, 0.05\] s.*0.051",
     ),
     (
         "roll limit None",

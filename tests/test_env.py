@@ -665,6 +665,18 @@ def test_episode_length_follows_deadline_over_control_dt(kwargs, steps):
     e.close()
 
 
+def test_no_control_interval_outlasts_the_deadline():
+    """The argument ranges themselves keep control_dt <= deadline (no check of the pair is
+    needed): the longest control interval over the shortest deadline is one step."""
+    from deploy_env.envs.config import ARGUMENT_RANGES
+
+    longest_dt, shortest_deadline = ARGUMENT_RANGES["control_dt"][1], ARGUMENT_RANGES["deadline"][0]
+    assert longest_dt <= shortest_deadline
+    e = gym.make(ENV_ID, control_dt=longest_dt, deadline=shortest_deadline)
+    assert e.unwrapped.config.max_steps == 1
+    e.close()
+
+
 def test_make_time_limit_still_truncates():
     e = gym.make(ENV_ID, max_episode_steps=40)
     obs, rewards, terms, truncs, infos = run_episode(e, seed=0, options=CALM, policy=lambda k: 0)

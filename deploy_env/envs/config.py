@@ -53,7 +53,8 @@ RESET_OPTIONS = (
     "spring_preload",
     "stiffness",
 )
-# the ranges of the scalar environment arguments: name -> (lo, hi, lo_open, unit)
+# the ranges of the scalar environment arguments: name -> (lo, hi, lo_open, unit); control_dt's
+# upper bound is the deadline's lower one, so that no control interval outlasts the deadline
 ARGUMENT_RANGES = {
     "deadline": (0.05, 10.0, False, "s"),
     "control_dt": (1e-3, 0.05, False, "s"),
@@ -345,10 +346,6 @@ def make_config(
             )
         )
     }
-    if number["control_dt"] > number["deadline"]:
-        raise ValueError(
-            f"control_dt must be <= deadline, got control_dt={control_dt!r}, deadline={deadline!r}"
-        )
     return TaskConfig(
         params=params,
         wind=_wind(wind, spec),

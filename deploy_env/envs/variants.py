@@ -45,8 +45,8 @@ gamma per scenario) was only 0.16 % of the return above it (300 test scenarios),
 and backwinds to 15 m/s, about 5 % of the deployments fail under the best constant gamma, a
 choice of gamma per scenario saves some of them and shortens the others: the oracle's margin
 is about 5 % of the return (3 of 300 scenarios saved; 0.44 % among those both complete).
-``scripts/headroom.py`` measures the margins of every variant (best constant, open-loop oracle,
-clairvoyant closed-loop planner).
+``python -m agents.benchmark.headroom`` measures the margins of every variant (best constant,
+open-loop oracle, clairvoyant closed-loop planner).
 
 All variants share the observation, reward and episode end of
 :class:`~deploy_env.envs.wing_deploy.WingDeployEnv`, and all but the note's the dynamics;

@@ -68,9 +68,12 @@ class WingDeployEnv(gym.Env):
 
     ## Action space
     ``Discrete(2)``: 0 = transmission released, 1 = engaged, applied at the start of each
-    control interval (``control_dt``, 5 ms).  Engaging while u9 != u10 is an impulsive event
-    (transmission impulse J9 = -J10, penalised); engaging after one wing has locked clamps the
-    other wing until released.
+    control interval (``control_dt``, 5 ms).  The transmission is a slip clutch of finite
+    torque (``transmission_torque_capacity``, 2.0 N m): engaged while u9 != u10 it slips at its
+    kinetic torque until the hinge rates meet, then sticks (u10 = u9) while the torque it must
+    carry stays within its capacity; engaged after one wing has locked, it holds the other wing
+    (up to its capacity) until released.  Only a rigid transmission (an infinite capacity) engages impulsively
+    (transmission impulse J9 = -J10, penalised).
 
     ## Observation space
     ``Box(-10, 10, (13,), float32)`` for ``observation="sensors"`` (what on-board sensors
@@ -97,7 +100,9 @@ class WingDeployEnv(gym.Env):
     False or a factor in [0, 10]) scales additive white Gaussian noise on the rows with a
     sigma below; each episode's noise comes from its own random stream
     (``STREAM_SENSOR_NOISE``), so seeded runs are reproducible and the dynamics untouched.
-    Values are never clipped: beyond +-10 the episode ends as ``state_out_of_range``.
+    Values are not clipped while the episode runs: beyond +-10 it ends as
+    ``state_out_of_range``, and only that last observation is bounded to +-10 (a non-finite
+    entry reads 0).
 
     | idx | name | value | unit | set | noise sigma (avionics) | meaning |
     |---:|---|---|---|---|---|---|
@@ -205,14 +210,16 @@ class WingDeployEnv(gym.Env):
     a factor in [0, 10]; "avionics" only), ``reward_weights``, ``deadline`` (s),
     ``control_dt`` (s), ``roll_limit_deg``, ``launch_speed`` (m/s), ``randomize`` (True, a list
     of names, or a dict name -> (lo, hi)), ``params`` (an
-    :class:`~deploy_env.physics.params.AircraftParams`), ``render_mode`` ("rgb_array"),
+    :class:`~deploy_env.physics.params.AircraftParams`, or a dict of its fields),
+    ``variant`` (the name or id of a registered variant, :mod:`deploy_env.envs.variants`: its
+    winds and aircraft as the defaults; the variants' ids pass it), ``render_mode`` ("rgb_array"),
     ``source`` (where each episode's winds come from, a
     :class:`~deploy_env.envs.sources.ScenarioSource`; default the ``wind`` distribution).
     Numbers are checked by :mod:`deploy_env.checks`: a bool or a string is not a number.
 
-    ``params`` is the whole aircraft; ``configuration`` and ``stiffness`` are shorthands for two
-    of its fields.  Give ``params`` alone (its configuration and stiffness are used), or the
-    shorthands alone (applied to ``AircraftParams()``); given together they must agree, and a
+    ``params`` as an ``AircraftParams`` is the whole aircraft; as a dict it changes those fields
+    of the default (or the variant's) aircraft.  ``configuration`` and ``stiffness`` are
+    shorthands for two of its fields: given with ``params`` they must agree with it, and a
     conflict (``params=AircraftParams(configuration="UD"), configuration="LD"``) is refused.
     ``reset(options=...)`` pins ``wind`` (north, east, down m/s), ``launch_speed``, ``gust``,
     ``turbulence``, ``air_density``, ``spring_preload``, ``stiffness``.

@@ -3,7 +3,8 @@
 Every field is in SI units.  The note (Djerassi & Viderman 1996) does not print its parameter
 table (it lives in its Ref. 1, Djerassi & Kotzev 1995, not available), so each value is a
 reasoned choice for a tube-launched UAV of the AeroVironment/BAE Coyote class (13 lb, 1.47 m
-span); the reason stands beside each field and in the README's parameter table.
+span); the reason stands beside each field (docs/MODEL.md, section 4, gives the class of
+aircraft).
 
 :class:`AircraftParams` is frozen; change a value with :meth:`AircraftParams.replace`, which
 validates again.  :meth:`AircraftParams.pack` gives the flat ``float64`` vector that the
