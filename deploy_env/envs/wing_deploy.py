@@ -194,7 +194,8 @@ class WingDeployEnv(gym.Env):
 
     ## Info
     Every step: ``time`` (s), ``hinge_angle`` (q9, q10 rad), ``hinge_rate`` (rad/s),
-    ``transmission_engaged``, ``locked`` (two bools), ``roll_deg``.  At the end also
+    ``transmission_engaged``, ``locked`` (two bools), ``roll_deg``; ``reset`` gives these and
+    ``scenario``.  At the end also
     ``success``, ``failure`` (None or a name above), ``t_B``, ``t_C`` (lock times, s; -1 for a
     wing that never locked), ``I_B``, ``I_C`` (lock impulses J9, J10 of Eqs. 14-15, N m s,
     negative: they stop the wing), ``transmission_impulse`` (sum |J9|, N m s),
