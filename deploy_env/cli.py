@@ -19,7 +19,10 @@ its tools, the experiments; ``agents.cliutil`` adds only the agents' own argumen
   interruption exits with 130 (SIGINT) or 143 (SIGTERM).  :func:`sigterm_as_interrupt` is the
   block form for a command that handles its own interruption: while active, SIGTERM raises
   :class:`Terminated` (a ``KeyboardInterrupt``) in the main thread, and :func:`interrupted`
-  prints the one line and gives the exit status (:func:`interrupt_status`).
+  prints the one line and gives the exit status (:func:`interrupt_status`).  Both forms record
+  the interruption until it is reported: one that a callback from C dropped (see
+  :mod:`deploy_env.files`) stops the next atomic write, and :func:`run` ends a command that
+  returns after one as interrupted.
 
 ``--help`` only prints: every script parses its arguments before it does anything else.
 """
@@ -37,7 +40,13 @@ import threading
 from collections.abc import Callable
 from pathlib import Path
 
-from deploy_env.files import check_output_dir, check_output_path
+from deploy_env.files import (
+    check_output_dir,
+    check_output_path,
+    interruption_arrived,
+    interruption_handled,
+    raise_arrived_interruption,
+)
 
 __all__ = [
     "Parser",
@@ -169,7 +178,9 @@ class Terminated(KeyboardInterrupt):
 
 
 def interrupt_status(err: KeyboardInterrupt) -> int:
-    """The exit status of an interruption: 143 for SIGTERM (:class:`Terminated`), else 130."""
+    """The exit status of an interruption: 143 for SIGTERM (:class:`Terminated`), else 130;
+    the interruption counts as reported (:func:`deploy_env.files.interruption_handled`)."""
+    interruption_handled()
     return 143 if isinstance(err, Terminated) else 130
 
 
@@ -181,23 +192,34 @@ def interrupted(prog: str, err: KeyboardInterrupt, what: str = "nothing written"
     return interrupt_status(err)
 
 
+def _raised(err: KeyboardInterrupt) -> KeyboardInterrupt:
+    """``err``, recorded for the atomic writers (a callback from C may drop it: see
+    :mod:`deploy_env.files`)."""
+    interruption_arrived(err)
+    return err
+
+
 @contextlib.contextmanager
 def sigterm_as_interrupt():
     """SIGTERM raises :class:`Terminated` (a KeyboardInterrupt) in the main thread while the
     block runs, so that a terminated command cleans up exactly as an interrupted one (workers
-    stopped, temporary files removed, nothing half-written); the previous handler after."""
+    stopped, temporary files removed, nothing half-written); SIGINT raises KeyboardInterrupt
+    as usual; both are recorded for the atomic writers.  The previous handlers after."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
 
     def handler(signum, frame):
-        raise Terminated(f"signal {signum}")
+        if signum == signal.SIGTERM:
+            raise _raised(Terminated(f"signal {signum}"))
+        raise _raised(KeyboardInterrupt())
 
-    previous = signal.signal(signal.SIGTERM, handler)
+    previous = {s: signal.signal(s, handler) for s in (signal.SIGTERM, signal.SIGINT)}
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for s, h in previous.items():
+            signal.signal(s, h)
 
 
 def _interrupt(signum, frame):
@@ -210,7 +232,7 @@ def _interrupt(signum, frame):
     threading.excepthook = _quiet_excepthook
     for child in multiprocessing.active_children():
         child.kill()
-    raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+    raise _raised(Terminated() if signum == signal.SIGTERM else KeyboardInterrupt())
 
 
 def run(main: Callable[[list[str] | None], int | None], argv=None, prog: str | None = None) -> int:
@@ -218,12 +240,16 @@ def run(main: Callable[[list[str] | None], int | None], argv=None, prog: str | N
     prog = prog or Path(sys.argv[0]).name
     signal.signal(signal.SIGTERM, _interrupt)
     signal.signal(signal.SIGINT, _interrupt)
+    interruption_handled()  # none of an earlier command in this process
     try:
         code = main(argv)
+        raise_arrived_interruption()  # one that a callback from C dropped: not a success
     except Terminated:
+        interruption_handled()
         print(f"{prog}: terminated (SIGTERM); no output was left half-written", file=sys.stderr)
         return 143
     except KeyboardInterrupt:
+        interruption_handled()
         print(f"{prog}: interrupted; no output was left half-written", file=sys.stderr)
         return 130
     except (ValueError, OSError) as e:

@@ -13,6 +13,13 @@
   replaces (else 0o666 less the umask, not mkstemp's 0o600).
 * :func:`atomic_path` is the same for writers that take a path (``torch.save``, ``Image.save``,
   SB3's ``model.save``).
+* An interruption that was dropped does not write either: Python raises SIGINT's
+  ``KeyboardInterrupt`` (and :mod:`deploy_env.cli`'s SIGTERM) in the main thread wherever it
+  is, and where that is a Python callback called from C (numba's compiler calls its object
+  cache through ctypes), ctypes prints the exception and drops it, and the command would go on
+  to write its outputs.  The handlers of :mod:`deploy_env.cli` record the interruption
+  (:func:`interruption_arrived`) until a command reports it (:func:`interruption_handled`),
+  and :func:`atomic_path` raises it again instead of replacing its file.
 """
 
 from __future__ import annotations
@@ -186,6 +193,26 @@ def file_mode(path: Path) -> int:
         return 0o666 & ~umask
 
 
+_ARRIVED: list[BaseException] = []
+"""The interruption that arrived and was not yet reported (at most one)."""
+
+
+def interruption_arrived(err: BaseException) -> None:
+    """Record ``err``, the interruption a signal handler is raising."""
+    _ARRIVED[:] = [err]
+
+
+def interruption_handled() -> None:
+    """The recorded interruption was reported (or a new command starts): forget it."""
+    _ARRIVED.clear()
+
+
+def raise_arrived_interruption() -> None:
+    """Raise the recorded interruption again, if one arrived and was not reported."""
+    if _ARRIVED:
+        raise _ARRIVED[0]
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike, what: str = "output", suffix: str = "") -> Iterator[Path]:
     """Yield a temporary path beside ``path``; on normal exit it replaces ``path`` atomically.
@@ -201,6 +228,7 @@ def atomic_path(path: str | os.PathLike, what: str = "output", suffix: str = "")
     tmp_path = Path(tmp)
     try:
         yield tmp_path
+        raise_arrived_interruption()  # one that a callback from C dropped meanwhile
         check_output_path(p, what)  # still not replaced by a link or a device meanwhile
         os.chmod(tmp_path, file_mode(p))
         os.replace(tmp_path, p)

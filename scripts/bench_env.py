@@ -436,18 +436,25 @@ def fmt(x: float) -> str:
     return f"{x:12,.0f}"
 
 
-def main(argv=None) -> dict:
+def parse_args(argv=None):
+    """The command line, with the defaults that depend on ``--quick`` filled in."""
     parser = cli.Parser(description=__doc__.split("\n\n")[0])
     seconds = cli.float_in(0.0, 3600.0, "s", lo_open=True)
-    parser.add_argument("--seconds", type=seconds, default=3.0, help="timed seconds per case")
+    parser.add_argument("--seconds", type=seconds, help="timed seconds per case (3; --quick 0.5)")
     parser.add_argument(
-        "--warmup", type=cli.float_in(0.0, 3600.0, "s"), default=0.5, help="untimed s per case"
+        "--warmup",
+        type=cli.float_in(0.0, 3600.0, "s"),
+        help="untimed s per case (0.5; --quick 0.2)",
     )
     parser.add_argument("--out", type=cli.output_file, default=ROOT / "results" / "bench_env.json")
     size = cli.int_in(1, 4096)
     parser.add_argument("--sizes", type=size, nargs="+", default=[1, 16, 256, 1024])
     parser.add_argument("--sb3-sizes", type=size, nargs="+", default=[16, 256])
-    parser.add_argument("--quick", action="store_true", help="0.5 s per case (a smoke run)")
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="a smoke run: 0.5 s per case, 0.2 s warm-up (unless --seconds / --warmup are given)",
+    )
     parser.add_argument("--no-profile", action="store_true")
     parser.add_argument(
         "--observations",
@@ -463,8 +470,15 @@ def main(argv=None) -> dict:
         "alternating --rounds rounds (one process per checkout and round)",
     )
     args = parser.parse_args(argv)
-    if args.quick:
-        args.seconds, args.warmup = 0.5, 0.2
+    if args.seconds is None:
+        args.seconds = 0.5 if args.quick else 3.0
+    if args.warmup is None:
+        args.warmup = 0.2 if args.quick else 0.5
+    return args
+
+
+def main(argv=None) -> dict:
+    args = parse_args(argv)
     if args.against:
         return against_main(args)
     if args.observations:

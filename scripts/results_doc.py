@@ -22,7 +22,6 @@ import functools
 import gzip
 import json
 import re
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +29,7 @@ import numpy as np
 from agents.benchmark.compare import paired_comparison
 from agents.benchmark.report import markdown_table
 from agents.scenarios.seeds import SEED_RANGES
+from deploy_env import cli
 from deploy_env.cli import Parser
 from deploy_env.files import atomic_write
 
@@ -105,16 +105,27 @@ def cpu_undercounted(run: dict) -> bool:
 
 
 def copy_runs(sweep: Path) -> int:
-    """results/runs/<variant>/<algo>/seed<k>/{config,results}.json from a sweep directory."""
-    n = 0
+    """results/runs/<variant>/<algo>/seed<k>/{config,results}.json from a sweep directory.
+
+    Every record is read and parsed first (ValueError naming the file if one is missing or not
+    JSON, or if the sweep holds no complete run), then each is written atomically."""
+    if not sweep.is_dir():
+        raise ValueError(f"--copy-runs {sweep}: not a directory (a sweep's --out)")
+    records = {}
     for res in sorted(sweep.glob("*/*/seed*/results.json")):
         d = res.parent
-        dest = RESULTS / "runs" / d.relative_to(sweep)
-        dest.mkdir(parents=True, exist_ok=True)
         for name in ("config.json", "results.json"):
-            shutil.copyfile(d / name, dest / name)
-        n += 1
-    return n
+            try:
+                text = (d / name).read_text()
+                json.loads(text)
+            except (OSError, ValueError) as e:
+                raise ValueError(f"--copy-runs: {d / name}: {e}") from None
+            records[RESULTS / "runs" / d.relative_to(sweep) / name] = text
+    if not records:
+        raise ValueError(f"--copy-runs {sweep}: no complete run (<variant>/<algo>/seed<k>/)")
+    for dest, text in records.items():
+        atomic_write(dest, text, "a run's record")
+    return len(records) // 2
 
 
 # ------------------------------------------------------------------------------ labels
@@ -710,6 +721,8 @@ def main(argv=None) -> int:
     ap.add_argument("--figures", action="store_true", help="also draw the learning curves")
     ap.add_argument("--check", action="store_true", help="exit 1 if a document differs")
     args = ap.parse_args(argv)
+    if args.check and args.copy_runs:
+        ap.error("--check compares the documents with the committed records; --copy-runs writes")
     if args.copy_runs:
         print(f"copied {copy_runs(args.copy_runs)} runs' records into {RESULTS / 'runs'}")
     text, readme = page(), readme_text()
@@ -728,4 +741,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(cli.run(main, prog="python scripts/results_doc.py"))

@@ -10,8 +10,10 @@ them.
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
+
+from deploy_env import cli
+from deploy_env.files import atomic_write
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "results" / "speed"
@@ -420,17 +422,24 @@ def page() -> str:
     return "\n".join(lines).rstrip("\n") + "\n"
 
 
-def main(argv) -> int:
+def main(argv=None) -> int:
+    ap = cli.Parser(prog="scripts/speed_doc.py", description=__doc__.split("\n\n")[0])
+    ap.add_argument(
+        "--check",
+        action="store_true",
+        help="only check that the page is up to date (exit 1 if not)",
+    )
+    args = ap.parse_args(argv)
     text = page()
-    if argv[:1] == ["--check"]:
+    if args.check:
         if not PAGE.is_file() or PAGE.read_text() != text:
             print(f"{PAGE} is not the page generated from {RESULTS}: run scripts/speed_doc.py")
             return 1
         return 0
-    PAGE.write_text(text)
+    atomic_write(PAGE, text, "docs/speed.md")
     print(f"wrote {PAGE}")
     return 0
 
 
 if __name__ == "__main__":
-    raise SystemExit(main(sys.argv[1:]))
+    raise SystemExit(cli.run(main, prog="scripts/speed_doc.py"))

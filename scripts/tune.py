@@ -43,6 +43,7 @@ from pathlib import Path
 
 from agents import training
 from agents.policies.learned import ENV_ID, canonical_algo
+from agents.training.cli import LIMITS as TRAIN_LIMITS
 from agents.training.hyperparams import load_hyperparams
 from agents.training.run import VALIDATION_RANGE
 from agents.training.tuning import (
@@ -56,7 +57,14 @@ from agents.training.tuning import (
     trial_rows,
     yaml_params,
 )
-from deploy_env.cli import Parser, Terminated, fail, interrupted, sigterm_as_interrupt
+from deploy_env.cli import (
+    Parser,
+    Terminated,
+    fail,
+    interrupted,
+    named_int_in,
+    sigterm_as_interrupt,
+)
 from deploy_env.files import OutputPathError, atomic_write, check_outputs
 
 PROG = "scripts/tune.py"
@@ -114,18 +122,49 @@ def main(argv=None) -> None:
 def build_parser() -> Parser:
     p = Parser(prog=PROG, description=__doc__.split("\n")[0])
     p.add_argument("--algo", default="ppo")
-    p.add_argument("--trials", type=int, default=20, help="trials of this worker")
+    p.add_argument(
+        "--trials",
+        type=named_int_in("--trials", 1, 100_000),
+        default=20,
+        help="trials of this worker",
+    )
     p.add_argument(
         "--total-trials",
         type=int,
         default=None,
         help="stop when the study has this many complete or pruned trials (all workers)",
     )
-    p.add_argument("--timesteps", type=int, default=150_000, help="training steps per trial")
-    p.add_argument("--reports", type=int, default=6, help="validations per trial")
-    p.add_argument("--val-episodes", type=int, default=100)
-    p.add_argument("--seed", type=int, default=0, help="training seed of every trial")
-    p.add_argument("--n-envs", type=int, default=None, help="training envs (the YAML's n_envs)")
+    p.add_argument(
+        "--timesteps",
+        type=named_int_in("--timesteps", *TRAIN_LIMITS["timesteps"]),
+        default=150_000,
+        help="training steps per trial (train.py's range)",
+    )
+    p.add_argument(
+        "--reports",
+        type=named_int_in("--reports", 1, 1000),
+        default=6,
+        help="validations per trial, at most --timesteps (a validation falls at the end of a "
+        "rollout, so a trial of few rollouts validates fewer times)",
+    )
+    p.add_argument(
+        "--val-episodes",
+        type=named_int_in("--val-episodes", *TRAIN_LIMITS["val_episodes"]),
+        default=100,
+        help="validation scenarios per report (train.py's range)",
+    )
+    p.add_argument(
+        "--seed",
+        type=named_int_in("--seed", *TRAIN_LIMITS["seed"]),
+        default=0,
+        help="training seed of every trial (train.py's range)",
+    )
+    p.add_argument(
+        "--n-envs",
+        type=named_int_in("--n-envs", *TRAIN_LIMITS["n_envs"]),
+        default=None,
+        help="training envs (the YAML's n_envs; train.py's range)",
+    )
     p.add_argument(
         "--storage",
         default=None,
@@ -147,18 +186,13 @@ def check_args(args) -> None:
         args.algo = canonical_algo(args.algo)
     except ValueError as e:
         raise fail(PROG, f"--algo: {e}") from None
-    for name in ("trials", "timesteps", "reports", "val_episodes"):
-        if getattr(args, name) < 1:
-            raise fail(PROG, f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
-    if args.n_envs is not None and not 1 <= args.n_envs <= 4096:
-        raise fail(PROG, f"--n-envs must be in [1, 4096], got {args.n_envs}")
+    if args.reports > args.timesteps:
+        raise fail(PROG, f"--reports must be <= --timesteps ({args.timesteps}), got {args.reports}")
     if args.total_trials is not None and args.total_trials < 1:
         raise fail(PROG, f"--total-trials must be >= 1, got {args.total_trials}")
     for name in ("prune_startup", "prune_warmup"):
         if getattr(args, name) < 0:
             raise fail(PROG, f"--{name.replace('_', '-')} must be >= 0, got {getattr(args, name)}")
-    if not 0 <= args.seed <= 10**8:
-        raise fail(PROG, f"--seed must be in [0, 100000000], got {args.seed}")
     if args.study_name is not None and not args.study_name.strip():
         raise fail(PROG, "--study-name must not be empty")
     args.out = args.out or Path("runs") / f"tune_{args.algo}"

@@ -507,7 +507,21 @@ BAD_INPUT_CASES = [
         "scripts/tune.py --trials 0",
         lambda: script("tune", "--trials", "0", "--out", str(_scratch() / "t")),
         SystemExit,
-        r"^scripts/tune.py: error: --trials must be >= 1, got 0",
+        r"^scripts/tune.py: error: argument --trials: --trials must be an integer in \[1, 100000\]",
+    ),
+    (
+        "scripts/tune.py --val-episodes beyond train.py's range",
+        lambda: script("tune", "--val-episodes", "20000", "--out", str(_scratch() / "t")),
+        SystemExit,
+        r"^scripts/tune.py: error: argument --val-episodes: .*\[1, 10000\], got '20000'",
+    ),
+    (
+        "scripts/tune.py --reports more than --timesteps",
+        lambda: script(
+            "tune", "--reports", "300", "--timesteps", "256", "--out", str(_scratch() / "t")
+        ),
+        SystemExit,
+        r"^scripts/tune.py: error: --reports must be <= --timesteps \(256\), got 300",
     ),
     (
         "scripts/tune.py --total-trials 0",

@@ -6,6 +6,7 @@ newcomer's order."""
 from __future__ import annotations
 
 import glob
+import json
 import re
 from pathlib import Path
 
@@ -128,3 +129,32 @@ def test_a_resumed_run_without_its_earlier_cpu_is_marked_a_lower_bound():
     flagged = [g for g in groups if any(doc.cpu_undercounted(r) for r in doc.runs(g[0], g[1]))]
     page = (ROOT / "docs" / "results.md").read_text()
     assert page.count("are lower bounds") == len(flagged)
+
+
+def test_copy_runs_checks_every_record_before_it_writes(monkeypatch, tmp_path):
+    """``--copy-runs`` refuses a missing sweep, a sweep without a complete run and a record
+    that is not JSON, each before anything is written; ``--check`` with it is refused."""
+    doc = _results_doc()
+    results = tmp_path / "results"
+    monkeypatch.setattr(doc, "RESULTS", results)
+    sweep = tmp_path / "sweep"
+    with pytest.raises(ValueError, match="not a directory"):
+        doc.copy_runs(sweep)
+    sweep.mkdir()
+    with pytest.raises(ValueError, match="no complete run"):
+        doc.copy_runs(sweep)
+    for seed, body in ((0, '{"a": 1}'), (1, "{not json")):
+        run = sweep / "random" / "ppo" / f"seed{seed}"
+        run.mkdir(parents=True)
+        (run / "config.json").write_text(json.dumps({"seed": seed}))
+        (run / "results.json").write_text(body)
+    with pytest.raises(ValueError, match=r"seed1/results.json"):
+        doc.copy_runs(sweep)
+    assert not results.exists()  # nothing copied: the bad record was found first
+    (sweep / "random" / "ppo" / "seed1" / "results.json").write_text('{"b": 2}')
+    assert doc.copy_runs(sweep) == 2
+    copied = results / "runs" / "random" / "ppo" / "seed1" / "results.json"
+    assert copied.read_text() == '{"b": 2}'
+    with pytest.raises(SystemExit) as e:
+        doc.main(["--check", "--copy-runs", str(sweep)])
+    assert e.value.code == 2

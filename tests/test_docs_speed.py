@@ -63,3 +63,22 @@ def test_the_vector_floor_is_the_counted_right_hand_sides_at_their_cost(monkeypa
     assert doc._vector_floor(terms) == []
     del terms["derivative_us"]
     assert doc._vector_floor(terms) == []
+
+
+def test_speed_doc_parses_its_arguments_before_it_writes(monkeypatch, tmp_path, capsys):
+    """``--help`` only prints and an unknown flag is refused (exit status 2): neither writes
+    the page; ``--check`` reports a stale page with exit status 1 and writes nothing."""
+    doc = _speed_doc()
+    page = tmp_path / "speed.md"
+    monkeypatch.setattr(doc, "PAGE", page)
+    for argv, code in ((["--help"], 0), (["--chek"], 2)):
+        try:
+            status = doc.main(argv)
+        except SystemExit as e:
+            status = e.code
+        assert status == code, argv
+        assert not page.exists(), argv
+    assert "--chek" in capsys.readouterr().err
+    assert doc.main(["--check"]) == 1 and not page.exists()
+    assert doc.main([]) == 0 and page.read_text() == doc.page()
+    assert doc.main(["--check"]) == 0

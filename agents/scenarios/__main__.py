@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import sys
-
 from agents.scenarios.files import stale_shipped, write_shipped
 from agents.scenarios.sets import SCENARIO_SETS, generate
-from deploy_env.cli import Parser
+from deploy_env.cli import Parser, run
 
 
 def main(argv=None) -> int:
@@ -30,4 +28,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    raise SystemExit(run(main, prog="python -m agents.scenarios"))

@@ -101,8 +101,8 @@ def main(argv=None) -> int:
         ap.error(str(e))
     out = Path(args.out)
     t_start = time.time()
-    out.mkdir(parents=True, exist_ok=True)
     study = run_study(params, jobs=args.jobs, quick=args.quick)
+    out.mkdir(parents=True, exist_ok=True)  # only now: an interrupted study leaves nothing
     plots.draw(study["figures"], out)
     numbers = {**study["numbers"], "run_time_s": round(time.time() - t_start, 1)}
     report.write(numbers, out)
