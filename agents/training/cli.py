@@ -19,13 +19,16 @@ model reads) is also the validation's and the final comparison's, nothing else o
 Outputs in ``--out``: ``model.zip`` + ``vecnormalize.pkl`` (final), ``best/`` (best
 validation mean return), ``checkpoints/`` (periodic, atomic), ``progress.csv``, ``config.json``
 (arguments, hyperparameters, versions, seed ranges) and ``results.json`` (the final table).
+``--timesteps`` is rounded up to whole rollouts (SB3 trains them; the rounding is printed and
+config.json records the steps trained).
 ``--resume`` continues from the latest checkpoint to the same total timestep target (or a new
 ``--timesteps``): model, optimizer, normalization statistics, replay buffer, random streams,
 best validation score and ``progress.csv`` up to the checkpoint.
 
 Errors: a bad flag, hyperparameter, configuration or checkpoint file is one line on stderr
 (``train.py: error: ...``) and exit status 2, before any file is changed; SIGINT and SIGTERM
-keep the last checkpoint (exit status 130 / 143); ``--help`` writes nothing.  No output is
+keep the last checkpoint (exit status 130 / 143; a run stopped before its first checkpoint keeps
+only its config.json, and ``--resume`` starts it from the beginning); ``--help`` writes nothing.  No output is
 written through a symbolic link, into another run's directory (without ``--resume`` or
 ``--overwrite``) or over the ``--conf-file``; a refused ``--resume`` (a corrupt file of the run,
 a ``--timesteps`` below its steps, a checkpoint without the ``vecnormalize.pkl`` its
@@ -37,13 +40,14 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import time
 from pathlib import Path
 
 from agents.cliutil import check_env_kwargs, check_new_run_dir
 from agents.policies.fixed_gamma import check_gamma
-from agents.policies.learned import ALGOS, ALIASES, canonical_algo
+from agents.policies.learned import ALGOS, ALIASES, OFF_POLICY, canonical_algo
 from agents.scenarios.seeds import MAX_TRAIN_ENVS, MAX_TRAIN_SEED, SEED_RANGES
 from agents.scenarios.sets import FAMILIES
 from agents.training.checkpoint import json_text
@@ -52,8 +56,10 @@ from agents.training.hyperparams import (
     check_hyperparams,
     check_mirror_invariance,
     load_hyperparams,
+    rollout_size,
 )
 from agents.training.run import (
+    TRAINED_FILES,
     eval_env_kwargs,
     final_comparison,
     format_table,
@@ -67,6 +73,7 @@ from deploy_env.cli import (
     CLIError,
     Parser,
     interrupt_status,
+    interrupted,
     named_int_in,
     sigterm_as_interrupt,
 )
@@ -134,14 +141,21 @@ def _out_dir(text: str) -> Path:
 
 
 def _gamma_list(text: str) -> list[float]:
-    out = []
+    out, given = [], []
     for g in text.split(","):
         try:
-            out.append(check_gamma(float(g)))
+            value = check_gamma(float(g))
         except ValueError:
             raise argparse.ArgumentTypeError(
                 f"--extra-gammas: each gamma must be a number in [0, 180] deg, got {g!r}"
             ) from None
+        if value in out:  # equal numbers: 70 and 70.0 are one row
+            raise argparse.ArgumentTypeError(
+                f"--extra-gammas: gamma {value:g} is given twice ({given[out.index(value)]!r} "
+                f"and {g!r} in {text!r}); give each gamma once"
+            )
+        out.append(value)
+        given.append(g)
     return out
 
 
@@ -166,7 +180,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--timesteps",
         type=named_int_in("--timesteps", *lim["timesteps"]),
         default=None,
-        help="total environment steps (default: n_timesteps of the YAML)",
+        help="total environment steps (default: n_timesteps of the YAML), rounded up to whole "
+        "rollouts as SB3 trains them (n_steps x n_envs; DQN / QR-DQN: train_freq x n_envs): the "
+        "figure trained is printed and recorded in config.json",
     )
     p.add_argument(
         "--seed", type=named_int_in("--seed", *lim["seed"]), default=None, help="training seed (0)"
@@ -350,6 +366,7 @@ def resolve_args(argv=None) -> tuple[argparse.Namespace, dict, set]:
     hp = saved_hp if saved_hp is not None else _hyperparameters(parser, args)
     _run_size(parser, args, hp)
     _output_dir(parser, args)
+    _whole_rollouts(parser, args, hp)
     _intervals(args)
     return args, hp, explicit
 
@@ -442,6 +459,29 @@ def _run_size(parser, args, hp: dict) -> None:
         parser.error(str(e))
 
 
+def _whole_rollouts(parser, args, hp: dict) -> None:
+    """``--timesteps`` rounded up to whole rollouts (:func:`rollout_size`: SB3's ``learn``
+    stops only at a rollout's end), so that config.json records what is trained; the rounding
+    is printed."""
+    args.requested_timesteps = args.timesteps  # --resume refuses one below the steps done
+    size = rollout_size(args.algo, hp)
+    if size is None or args.timesteps % size == 0:
+        return
+    trained = -(-args.timesteps // size) * size
+    hi = LIMITS["timesteps"][1]
+    if trained > hi:
+        parser.error(
+            f"--timesteps {args.timesteps} rounds up to {trained} (whole rollouts of {size} "
+            f"steps), above the limit {hi}; give at most {hi // size * size}"
+        )
+    unit = "train_freq" if args.algo in OFF_POLICY else "n_steps"
+    print(
+        f"train.py: --timesteps {args.timesteps} rounded up to {trained}: SB3 trains whole "
+        f"rollouts of {size} steps ({unit} {size // args.n_envs} x n_envs {args.n_envs})"
+    )
+    args.timesteps = hp["n_timesteps"] = trained
+
+
 def _output_dir(parser, args) -> None:
     """``--out`` (default ``runs/<algo>``), its files checked (:func:`check_run_paths`)."""
     if args.out is None:
@@ -463,6 +503,7 @@ def _intervals(args) -> None:
 
 def args_record(args: argparse.Namespace) -> dict:
     d = dict(vars(args))
+    d.pop("requested_timesteps", None)  # config.json records the steps trained (timesteps)
     d["extra_gammas"] = list(args.extra_gammas) if args.extra_gammas else None
     d["out"] = str(args.out)
     d["conf_file"] = str(args.conf_file) if args.conf_file is not None else None
@@ -535,13 +576,41 @@ def report(result: dict, args) -> None:
             )
 
 
+def interrupted_state(args) -> str:
+    """What an interrupted training leaves in ``--out``, and the command that continues it,
+    from the files there (a checkpoint counts once ``checkpoints/latest.json`` points to it)."""
+    out = args.out
+    if (out / "checkpoints" / "latest.json").is_file():
+        return (
+            f"the last checkpoint in {out / 'checkpoints'} is kept: continue with  "
+            f"python train.py --out {out} --resume"
+        )
+    kept = [name for name in TRAINED_FILES if os.path.lexists(out / name)]
+    if kept:  # a validation before the first checkpoint saved best/
+        return (
+            f"stopped before the first checkpoint; {', '.join(str(out / n) for n in kept)} "
+            f"kept: start afresh with  python train.py --out {out} --overwrite"
+        )
+    if (out / "config.json").is_file():
+        return (
+            f"stopped before the first checkpoint: nothing trained is kept, {out / 'config.json'} "
+            f"records the run: start it from the beginning with  python train.py --out {out} "
+            "--resume"
+        )
+    removed = f"; --overwrite had removed the previous run in {out}" if args.overwrite else ""
+    return f"nothing of the run written{removed}: run the same command again"
+
+
 def main(argv=None, on_validate=None, source=None) -> dict:
     """Run train.py with ``argv``; ``on_validate(entry)`` is called after each validation
     (scripts/tune.py prunes trials there); ``source``: where each training episode's scenario
     comes from (:mod:`agents.training.sources`; None: the variant's distribution, as train.py
     trains).  Returns the results (and the ``model``)."""
     with sigterm_as_interrupt():
-        args, hp, _ = resolve_args(argv)
+        try:
+            args, hp, _ = resolve_args(argv)
+        except KeyboardInterrupt as e:
+            raise SystemExit(interrupted("train.py", e, "nothing written")) from None
         t0 = time.perf_counter()
         cpu0 = time.process_time()
         try:
@@ -550,12 +619,8 @@ def main(argv=None, on_validate=None, source=None) -> dict:
             print(f"train.py: error: {e}", file=sys.stderr)
             raise SystemExit(2) from None
         except KeyboardInterrupt as e:
-            print(
-                f"\ninterrupted; the last checkpoint in {args.out / 'checkpoints'} is kept: "
-                f"continue with  python train.py --out {args.out} --resume",
-                file=sys.stderr,
-            )
-            raise SystemExit(interrupt_status(e)) from None
+            print(file=sys.stderr)  # after the progress bar's line
+            raise SystemExit(interrupted("train.py", e, interrupted_state(args))) from None
         result = {k: v for k, v in info.items() if k != "model"}
         try:
             if not args.no_final_eval:

@@ -276,8 +276,10 @@ def distill(
         epochs, lr, batch, patch_weight, dagger_rounds, seed
     )
     teachers = [str(t) for t in teachers]
-    if init not in teachers:
-        raise ValueError(f"init must be one of the teachers {teachers}, got {init!r}")
+    try:
+        init = teacher_named(str(init), teachers)  # the same directory: ./a is a
+    except ValueError:
+        raise ValueError(f"init must be one of the teachers {teachers}, got {init!r}") from None
     if not scenarios:
         raise ValueError("scenarios: the pool is empty (n_plain + n_corner must be >= 1)")
     torch.manual_seed(int(seed))
@@ -380,8 +382,7 @@ def check_paths(command: str, teachers: list[str], cache, init=None, out=None) -
     if command == "student":
         if init is None or out is None:
             raise ValueError("student needs --init (one of the teachers) and --out")
-        if init not in teachers:
-            raise ValueError(f"--init must be one of the teachers {teachers}, got {init!r}")
+        init = teacher_named(init, teachers)
         inputs = [("--init", init), *inputs, ("--cache", cache)]
         files = [("--out", Path(out) / n) for n in ("model.zip", "vecnormalize.pkl", "config.json")]
         check_outputs(files, inputs, dirs=[("--out", out)])
@@ -392,15 +393,36 @@ def check_paths(command: str, teachers: list[str], cache, init=None, out=None) -
 
 # ------------------------------------------------------------------------------ command line
 def _expand(patterns) -> list[str]:
+    """The teachers' run directories, each once: a directory named twice (by two patterns, or
+    as ``a`` and ``./a``: the same resolved path) is refused."""
     import glob
 
     runs: list[str] = []
+    seen: dict[Path, str] = {}
     for p in patterns:
         found = sorted(glob.glob(p)) if glob.has_magic(p) else ([p] if Path(p).is_dir() else [])
         if not found:
             raise ValueError(f"--teachers: no run directory matches {p!r}")
-        runs += found
+        for run in found:
+            real = Path(run).resolve()
+            if real in seen:
+                raise ValueError(
+                    f"--teachers: {run!r} is the teacher {seen[real]!r} again (the same "
+                    "directory); give each teacher once"
+                )
+            seen[real] = run
+            runs.append(run)
     return runs
+
+
+def teacher_named(init: str, teachers: list[str]) -> str:
+    """``--init`` as the teacher it names (the same resolved directory: ``./a/best`` is
+    ``a/best``); a ValueError naming the flag if it is none of them."""
+    real = Path(init).resolve()
+    for t in teachers:
+        if Path(t).resolve() == real:
+            return t
+    raise ValueError(f"--init must be one of the teachers {teachers}, got {init!r}")
 
 
 def _prepare_one(args):
@@ -418,7 +440,7 @@ def main(argv=None) -> None:
     import argparse
 
     from agents.benchmark.executors import process_pool
-    from deploy_env.cli import Parser, fail, interrupted, sigterm_as_interrupt
+    from deploy_env.cli import Parser, fail, float_in, int_in, interrupted, sigterm_as_interrupt
 
     p = Parser(
         prog="python -m agents.training.distill",
@@ -438,24 +460,32 @@ def main(argv=None) -> None:
         default="random",
         help="the task of the teachers: its winds for the pool's plain part, its aircraft (random)",
     )
-    p.add_argument("--n-plain", type=int, default=3000)
-    p.add_argument("--n-corner", type=int, default=3000)
-    p.add_argument("--workers", type=int, default=1, help="prepare: processes")
+    p.add_argument("--n-plain", type=int_in(0, POOL_PART), default=3000, help="(3000)")
+    p.add_argument("--n-corner", type=int_in(0, POOL_PART), default=3000, help="(3000)")
+    p.add_argument("--workers", type=int_in(1, 64), default=1, help="prepare: processes")
     p.add_argument("--init", help="student: the teacher it starts from")
     p.add_argument("--out", type=Path, help="student: its run directory (a new one)")
-    p.add_argument("--epochs", type=int, default=30)
-    p.add_argument("--lr", type=float, default=1e-3)
-    p.add_argument("--batch", type=int, default=2048)
-    p.add_argument("--patch-weight", type=float, default=5.0)
-    p.add_argument("--dagger-rounds", type=int, default=1)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--epochs", type=int_in(1, 10_000), default=30)
+    p.add_argument("--lr", type=float_in(0.0, 1.0, lo_open=True), default=1e-3)
+    p.add_argument("--batch", type=int_in(1, 10**7), default=2048)
+    p.add_argument("--patch-weight", type=float_in(0.0, 1e6), default=5.0)
+    p.add_argument("--dagger-rounds", type=int_in(0, 100), default=1)
+    p.add_argument("--seed", type=int_in(0, 2**31 - 1), default=0)
     args = p.parse_args(argv)
+    if args.n_plain + args.n_corner < 1:
+        raise fail(
+            p.prog,
+            "--n-plain and --n-corner: the pool needs at least one deployment (their sum must "
+            f"be >= 1, each in [0, {POOL_PART}]), got {args.n_plain} and {args.n_corner}",
+        )
     try:
         with sigterm_as_interrupt():
             teachers = _expand(args.teachers)
+            if args.init is not None:
+                args.init = teacher_named(args.init, teachers)
             scenarios = pool_scenarios(args.n_plain, args.n_corner, args.variant)
             env_kwargs = dict(FAMILIES[args.variant].env_kwargs) or None
-            workers = checks.integer("--workers", args.workers, 1, 64)
+            workers = args.workers
             check_paths(args.command, teachers, args.cache, args.init, args.out)
             if args.command == "prepare":
                 jobs = [(t, scenarios, args.cache, args.n_plain, env_kwargs) for t in teachers]
@@ -463,13 +493,6 @@ def main(argv=None) -> None:
                     for run, a, n, b, m in ex.map(_prepare_one, jobs):
                         print(f"{run}: completes {a} of the {n} plain and {b} of the {m} corner")
                 return
-            check_settings(
-                args.epochs, args.lr, args.batch, args.patch_weight, args.dagger_rounds, args.seed
-            )
-            if args.init not in teachers:
-                raise ValueError(
-                    f"--init must be one of the teachers {teachers}, got {args.init!r}"
-                )
             init_config(args.init)
             import torch
 

@@ -26,6 +26,8 @@ def load_hyperparams(algo: str, path: str | os.PathLike | None = None) -> dict:
     """The hyperparameters of ``algo`` for ``ENV_ID`` from RL Zoo-style YAML (a copy)."""
     name = canonical_algo(algo)
     p = Path(path) if path is not None else HYPERPARAMS_DIR / f"{name}.yml"
+    if p.is_dir():
+        raise ValueError(f"hyperparameter file {p}: is a directory; give a YAML file")
     if not p.is_file():
         raise FileNotFoundError(f"hyperparameter file {p} not found")
     try:
@@ -241,6 +243,28 @@ def check_hyperparams(algo: str, hp: dict, source: str = "hyperparameters") -> d
 ADVANTAGE_NORMALIZING = ("ppo",)
 """The algorithms for which SB3 asserts ``batch_size > 1`` and ``n_steps * n_envs > 1`` (their
 advantage normalization, on by default)."""
+
+
+def rollout_size(algo: str, hp: dict) -> int | None:
+    """The environment steps of one SB3 rollout, ``n_envs`` resolved in ``hp``: ``learn``
+    stops only at a rollout's end, so it trains whole rollouts (``--timesteps`` is rounded up
+    to them).  On-policy: ``n_steps * n_envs``; off-policy: ``train_freq * n_envs`` (None for a
+    ``train_freq`` in episodes: no fixed size)."""
+    import inspect
+
+    from agents.policies.learned import OFF_POLICY
+
+    name = canonical_algo(algo)
+    params = inspect.signature(algo_class(name).__init__).parameters
+    n_envs = int(hp.get("n_envs", 1))
+    if name in OFF_POLICY:
+        freq = hp.get("train_freq", params["train_freq"].default)
+        if isinstance(freq, list | tuple):
+            if len(freq) != 2 or str(freq[1]) != "step":
+                return None
+            freq = freq[0]
+        return int(freq) * n_envs
+    return int(hp.get("n_steps", params["n_steps"].default)) * n_envs
 
 
 def check_algorithm_constraints(algo: str, hp: dict, source: str = "hyperparameters") -> None:

@@ -60,6 +60,16 @@ from agents.training.hyperparams import make_model, mirror_normalization, normal
 VALIDATION_RANGE = family_set_name("random", True)  # the default variant's validation seeds
 EVALUATION_RANGE = "evaluation"
 RUN_FILES = ("results.json", "checkpoints", "best", "progress.csv", "tb", MODEL_FILE, VECNORM_FILE)
+TRAINED_FILES = ("results.json", "best", MODEL_FILE)
+"""What a run holds once it has trained something worth keeping, beside its checkpoints."""
+
+
+def restartable(out: Path) -> bool:
+    """A run stopped before its first checkpoint with nothing trained kept (no
+    ``checkpoints/latest.json``, none of ``TRAINED_FILES``): ``--resume`` starts it again."""
+    if os.path.lexists(out / "checkpoints" / "latest.json"):
+        return False
+    return not any(os.path.lexists(out / name) for name in TRAINED_FILES)
 
 
 # ------------------------------------------------------------------------------ scenarios
@@ -207,10 +217,13 @@ def load_resume(out: Path, hp: dict, timesteps: int):
     return d, state
 
 
-def clear_run(out: Path) -> None:
+def clear_run(out: Path, keep: tuple[str, ...] = ()) -> None:
     """--overwrite: remove the old run's results and model files (results first, the old
-    config last), so that no old result is left beside the new config."""
+    config last), so that no old result is left beside the new config; ``keep``: names kept
+    (a restarted run's config.json)."""
     for name in (*RUN_FILES, "config.json"):
+        if name in keep:
+            continue
         p = out / name
         if p.is_dir() and not p.is_symlink():
             shutil.rmtree(p)
@@ -230,7 +243,11 @@ def train(args, hp, config: dict, on_validate=None, source=None) -> dict:
     for s in (args.seed, args.seed + args.n_envs - 1):
         check_training_seed(s)
     out: Path = args.out
-    resume = load_resume(out, hp, args.timesteps) if args.resume else None
+    # --resume of a run stopped before its first checkpoint (its config.json only): nothing
+    # trained to continue, so it starts from the beginning
+    restart = args.resume and restartable(out)
+    target = getattr(args, "requested_timesteps", args.timesteps)  # before the rounding
+    resume = load_resume(out, hp, target) if args.resume and not restart else None
     if resume is not None:
         resume_dir, state = resume
         vn_path = resume_dir / VECNORM_FILE
@@ -242,6 +259,9 @@ def train(args, hp, config: dict, on_validate=None, source=None) -> dict:
             model.load_replay_buffer(resume_dir / "replay_buffer.pkl")
     if args.overwrite and out.exists():
         clear_run(out)
+    if restart:
+        print(f"{out}: no checkpoint yet: the run starts from the beginning (its config.json kept)")
+        clear_run(out, keep=("config.json",))  # what the stopped attempt wrote before it
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "config.json", config)
 

@@ -94,6 +94,7 @@ class Run:
 # ------------------------------------------------------------------------------ arguments
 def parse_seeds(text: str) -> list[int]:
     """``"0-9"``, ``"0,3,5"`` or ``"0-4,10"``: the training seeds, sorted, without repeats."""
+    too_many = argparse.ArgumentTypeError(f"give 1 to {MAX_SEEDS} non-negative seeds, got {text!r}")
     seeds: set[int] = set()
     for part in text.split(","):
         part = part.strip()
@@ -102,15 +103,19 @@ def parse_seeds(text: str) -> list[int]:
                 lo, hi = (int(x) for x in part.split("-", 1))
                 if hi < lo:
                     raise ValueError
-                seeds.update(range(lo, hi + 1))
             else:
-                seeds.add(int(part))
+                lo = hi = int(part)
         except ValueError:
             raise argparse.ArgumentTypeError(
                 f"{part!r} is not a seed or a range LO-HI (LO <= HI) in {text!r}"
             ) from None
-    if not seeds or min(seeds) < 0 or len(seeds) > MAX_SEEDS:
-        raise argparse.ArgumentTypeError(f"give 1 to {MAX_SEEDS} non-negative seeds, got {text!r}")
+        if hi - lo + 1 > MAX_SEEDS:  # the size before the range is expanded
+            raise too_many
+        seeds.update(range(lo, hi + 1))
+        if len(seeds) > MAX_SEEDS:
+            raise too_many
+    if not seeds or min(seeds) < 0:
+        raise too_many
     return sorted(seeds)
 
 
@@ -171,6 +176,26 @@ def build_parser() -> Parser:
     return p
 
 
+def _train_option(parser, token: str) -> str | None:
+    """The train.py flag that ``token`` (an argument of ``--train-args``) names as train.py's
+    argparse reads it: an exact flag, ``--flag=value``, or an abbreviation (``--see``: ``--seed``);
+    None for a value or an unknown flag (train.py's parser refuses the latter).  A ValueError
+    for an abbreviation of several flags."""
+    if not token.startswith("--") or len(token) < 3:
+        return "-h" if token == "-h" else None
+    name = token.split("=", 1)[0]
+    flags = [o for action in parser._actions for o in action.option_strings]
+    if name in flags:
+        return name
+    matches = [o for o in flags if o.startswith(name)]
+    if len(matches) > 1:
+        raise ValueError(
+            f"--train-args: {name} is ambiguous for train.py (it could be {', '.join(matches)}); "
+            "give the whole flag"
+        )
+    return matches[0] if matches else None
+
+
 def check_train_args(text: str) -> list[str]:
     """``--train-args`` split as a shell would, checked by train.py's own parser."""
     from agents.training.cli import build_parser as train_parser
@@ -179,11 +204,17 @@ def check_train_args(text: str) -> list[str]:
         args = shlex.split(text)
     except ValueError as e:
         raise ValueError(f"--train-args {text!r}: {e}") from None
-    for a in args:
-        flag = a.split("=", 1)[0]
-        if flag in OWNED_FLAGS:
-            raise ValueError(f"--train-args: {flag} is set by the sweep for each run")
     parser = train_parser()
+    for a in args:
+        if a == "--":  # the end of the options: train.py refuses what follows
+            break
+        flag = _train_option(parser, a)
+        if flag in OWNED_FLAGS:
+            given = a.split("=", 1)[0]
+            what = flag if given == flag else f"{given} (train.py's {flag})"
+            raise ValueError(f"--train-args: {what} is set by the sweep for each run")
+        if flag in ("-h", "--help"):
+            raise ValueError(f"--train-args: {a} is not a training argument")
 
     def refuse(message):  # train.py's own check, reported as the sweep's one line
         raise ValueError(f"--train-args {text!r}: train.py refuses it: {message}")
