@@ -39,8 +39,12 @@ def check_new_run_dir(path, what: str = "--out", hint: str = "give a new directo
     return p
 
 
-BOOTSTRAP_REPS = (1, 100_000)
-"""The bootstrap's resamples a command accepts (the default 2000; more is slow, not better)."""
+BOOTSTRAP_REPS = (100, 100_000)
+"""The bootstrap's resamples a command accepts (the default 2000; more is slow, not better).
+A 95 % percentile interval takes its ends from the 2.5 % tails of the resamples: below 100 a
+tail holds fewer than 3 of them and the interval is a few extreme draws (with one resample it
+is one draw, which need not hold the point estimate).  Efron & Tibshirani (1993) advise 1000 or
+more for percentile intervals; 100 is the least for a quick look."""
 
 
 def add_bootstrap_arguments(parser: argparse.ArgumentParser) -> None:
@@ -50,7 +54,8 @@ def add_bootstrap_arguments(parser: argparse.ArgumentParser) -> None:
         "--bootstrap-reps",
         type=int_in(*BOOTSTRAP_REPS),
         default=2000,
-        help=f"bootstrap resamples, in [{BOOTSTRAP_REPS[0]}, {BOOTSTRAP_REPS[1]}] (2000)",
+        help=f"bootstrap resamples of the percentile intervals, in [{BOOTSTRAP_REPS[0]}, "
+        f"{BOOTSTRAP_REPS[1]}] (2000; 1000 or more advised)",
     )
     parser.add_argument("--bootstrap-seed", type=int_in(0, 2**32 - 1), default=0)
 

@@ -12,7 +12,8 @@
   SIGKILL) leaves the previous file untouched.  The new file keeps the mode of the file it
   replaces (else 0o666 less the umask, not mkstemp's 0o600).
 * :func:`atomic_path` is the same for writers that take a path (``torch.save``, ``Image.save``,
-  SB3's ``model.save``).
+  SB3's ``model.save``); :class:`deploy_env.outputs.StagedOutputs` is the same for the several
+  outputs of one command, all or none.
 * An interruption that was dropped does not write either: Python raises SIGINT's
   ``KeyboardInterrupt`` (and :mod:`deploy_env.cli`'s SIGTERM) in the main thread wherever it
   is, and where that is a Python callback called from C (numba's compiler calls its object
@@ -39,6 +40,7 @@ __all__ = [
     "atomic_write",
     "atomic_path",
     "file_mode",
+    "path_kind",
 ]
 
 
@@ -46,7 +48,8 @@ class OutputPathError(ValueError):
     """An output path that cannot (or must not) be written."""
 
 
-def _kind(mode: int) -> str:
+def path_kind(mode: int) -> str:
+    """What a path of this ``st_mode`` is, in words (``"a FIFO"``, ``"a directory"``, ...)."""
     for test, name in (
         (stat.S_ISDIR, "a directory"),
         (stat.S_ISLNK, "a symbolic link"),
@@ -108,7 +111,7 @@ def check_output_path(path: str | os.PathLike, what: str = "output") -> Path:
     p = Path(path)
     st = _lstat(p, what)
     if st is not None and not stat.S_ISREG(st.st_mode):
-        raise OutputPathError(f"{what} {p}: is {_kind(st.st_mode)}; give a regular file path")
+        raise OutputPathError(f"{what} {p}: is {path_kind(st.st_mode)}; give a regular file path")
     _no_symlinked_directory(p, what)
     _writable_ancestor(p, what, p.parent)
     if st is not None and not os.access(p, os.W_OK):
@@ -122,7 +125,7 @@ def check_output_dir(path: str | os.PathLike, what: str = "output") -> Path:
     p = Path(path)
     st = _lstat(p, what)
     if st is not None and not stat.S_ISDIR(st.st_mode):
-        kind = "a file" if stat.S_ISREG(st.st_mode) else _kind(st.st_mode)
+        kind = "a file" if stat.S_ISREG(st.st_mode) else path_kind(st.st_mode)
         raise OutputPathError(
             f"{what} {p}: exists and is not a directory ({kind}); give a directory path"
         )

@@ -451,7 +451,7 @@ BAD_INPUT_CASES = [
         "benchmark --episodes not an integer",
         lambda: bench("--policies", "fixed:0", "--episodes", "2.5"),
         SystemExit,
-        r"error: argument --episodes: invalid int value: '2.5'",
+        r"error: argument --episodes: must be an integer in \[1, N\], N the number of scenarios .*'2.5'",
     ),
     (
         "benchmark fixed gamma not a number",
@@ -570,13 +570,14 @@ BAD_INPUT_CASES = [
         "headroom --episodes 0",
         lambda: headroom("--episodes", "0"),
         SystemExit,
-        r"^python -m agents.benchmark.headroom: error: --episodes must be an integer in \[1, 1000\]",
+        r"^python -m agents.benchmark.headroom: error: argument --episodes: --episodes must be an "
+        r"integer in \[1, 1000\]",
     ),
     (
         "headroom --plan-every 0",
         lambda: headroom("--plan-every", "0"),
         SystemExit,
-        r"error: --plan-every must be an integer in \[1, 1000\]",
+        r"error: argument --plan-every: --plan-every must be an integer in \[1, 1000\]",
     ),
     (
         "headroom --policies release: a missing file",
@@ -631,7 +632,7 @@ BAD_INPUT_CASES = [
         "benchmark --bootstrap-reps absurd",
         lambda: bench("--policies", "fixed:0", "--bootstrap-reps", "10000000000"),
         SystemExit,
-        r"error: argument --bootstrap-reps: must be an integer in \[1, 100000\], got '1e*0+'",
+        r"error: argument --bootstrap-reps: must be an integer in \[100, 100000\], got '1e*0+'",
     ),
     (
         "compare: a return that is a string",
@@ -668,7 +669,7 @@ BAD_INPUT_CASES = [
         "compare --bootstrap-reps 0",
         lambda: compare(results_file(), "a", "b", "--bootstrap-reps", "0"),
         SystemExit,
-        r"compare: error: argument --bootstrap-reps: must be an integer in \[1, 100000\]",
+        r"compare: error: argument --bootstrap-reps: must be an integer in \[100, 100000\]",
     ),
     (
         "union: a scenario set without its sha256",
@@ -822,6 +823,65 @@ BAD_INPUT_CASES = [
         SystemExit,
         r"^train.py: error: --out .*a: already holds a run \(config.json\); its files are not "
         r"replaced: pass --resume to continue it, --overwrite",
+    ),
+    (
+        "train.py --extra-gammas with a gamma twice",
+        lambda: train("--out", str(_scratch() / "r"), "--extra-gammas", "30,70,70.0", *TINY_TRAIN),
+        SystemExit,
+        r"^train.py: error: argument --extra-gammas: --extra-gammas: gamma 70 is given twice",
+    ),
+    (
+        "train.py --conf-file a directory",
+        lambda: train("--out", str(_scratch() / "r"), "--conf-file", str(_scratch()), *TINY_TRAIN),
+        SystemExit,
+        r"^train.py: error: --conf-file: .*: is a directory; give a YAML file",
+    ),
+    (
+        "distill prepare with an empty pool",
+        lambda: distill(
+            "prepare",
+            "--teachers",
+            str(fake_runs()[0]),
+            "--cache",
+            str(_scratch() / "c"),
+            "--n-plain",
+            "0",
+            "--n-corner",
+            "0",
+        ),  # fmt: skip
+        SystemExit,
+        r"distill: error: --n-plain and --n-corner: the pool needs at least one deployment",
+    ),
+    (
+        "distill prepare with a teacher twice",
+        lambda: distill(
+            "prepare",
+            "--teachers",
+            str(a := fake_runs()[0]),
+            f"{a}/",
+            "--cache",
+            str(_scratch() / "c"),
+        ),  # fmt: skip
+        SystemExit,
+        r"distill: error: --teachers: .*again \(the same directory\)",
+    ),
+    (
+        "benchmark the same policy under two labels",
+        lambda: bench("--policies", "oracle", "oracle:1"),
+        SystemExit,
+        r"error: policy listed twice: 'oracle' and 'oracle:1' are the same oracle policy",
+    ),
+    (
+        "benchmark --oracle-step nan without an oracle",
+        lambda: bench("--policies", "fixed:70", "--oracle-step", "nan"),
+        SystemExit,
+        r"error: argument --oracle-step: must be a finite number in \(0, 120\] deg, got 'nan'",
+    ),
+    (
+        "headroom --variants with a variant twice",
+        lambda: headroom("--variants", "random,random"),
+        SystemExit,
+        r"headroom: error: --variants: random listed twice; give each once",
     ),
     (
         "train.py --conf-file one of the run's outputs",

@@ -54,7 +54,7 @@ def test_the_difference_is_the_benchmarks_paired_interval(tmp_path, capsys):
         (["a", "nothere"], "no policy 'nothere' in the run; it has ['a', 'b', 'best-constant']"),
         (
             ["a", "b", "--bootstrap-reps", "0"],
-            "--bootstrap-reps: must be an integer in [1, 100000]",
+            "--bootstrap-reps: must be an integer in [100, 100000]",
         ),
     ],
 )

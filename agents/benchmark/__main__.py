@@ -1,5 +1,11 @@
-import sys
+import signal
 
-from agents.benchmark.cli import main
+from agents.benchmark.cli import PROG, main
+from deploy_env.cli import run as run_command
 
-sys.exit(main())
+code = run_command(main, prog=PROG)
+# exiting: a second SIGINT (``timeout`` signals the process, then its process group) must not
+# break the interpreter's clean-up (multiprocessing joins its stopped workers at exit)
+for s in (signal.SIGINT, signal.SIGTERM):
+    signal.signal(s, signal.SIG_IGN)
+raise SystemExit(code)

@@ -30,12 +30,13 @@ from agents.benchmark.specs import (
     BenchmarkError,
     PolicySpec,
     best_constant_spec,
+    input_paths,
     parse_policies,
     prepare_learned,
 )
 from agents.cliutil import add_bootstrap_arguments, check_env_kwargs
 from agents.evaluation import scenario_options, summarize
-from agents.policies.fixed_gamma import gamma_grid
+from agents.policies.fixed_gamma import GAMMA0_DEG, gamma_grid
 from agents.policies.search.oracle import CONSTANT_STEP_DEG, TIE_BREAK, constant_choice
 from agents.scenarios import (
     ScenarioSet,
@@ -44,13 +45,33 @@ from agents.scenarios import (
     scenario_set,
     validation_set_for,
 )
-from deploy_env.cli import CLIError, Parser, interrupted, sigterm_as_interrupt
-from deploy_env.files import OutputPathError, atomic_write
+from deploy_env.cli import (
+    CLIError,
+    Parser,
+    float_in,
+    int_in,
+    interrupted,
+    sigterm_as_interrupt,
+)
+from deploy_env.files import OutputPathError
 from deploy_env.files import check_outputs as check_output_files
+from deploy_env.outputs import StagedOutputs
 
 FORMAT = "deploy-env-benchmark"
 FORMAT_VERSION = 2
 PROG = "python -m agents.benchmark"
+
+
+def scenario_count(text: str) -> int:
+    """An argparse type of ``--episodes`` / ``--validation-episodes``: an integer (its range,
+    [1, the set's size], is checked when the scenario set is read: :func:`plan`); else the
+    one-line error."""
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"must be an integer in [1, N], N the number of scenarios of the set, got {text!r}"
+        ) from None
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -71,7 +92,12 @@ def build_parser() -> argparse.ArgumentParser:
         "the best constant gamma is always benchmarked, as the reference",
     )
     ap.add_argument("--scenarios", default="random-v2", help="test set name or CSV/JSON file")
-    ap.add_argument("--episodes", type=int, default=None, help="first N scenarios (default all)")
+    ap.add_argument(
+        "--episodes",
+        type=scenario_count,
+        default=None,
+        help="first N scenarios, N in [1, the set's size] (default all)",
+    )
     ap.add_argument(
         "--validation",
         default=None,
@@ -80,9 +106,17 @@ def build_parser() -> argparse.ArgumentParser:
         "validation-random-v2 for a file)",
     )
     ap.add_argument(
-        "--validation-episodes", type=int, default=None, help="first N validation scenarios"
+        "--validation-episodes",
+        type=scenario_count,
+        default=None,
+        help="first N validation scenarios, N in [1, the set's size] (default all)",
     )
-    ap.add_argument("--oracle-step", type=float, default=1.0, help="oracle gamma grid (deg)")
+    ap.add_argument(
+        "--oracle-step",
+        type=float_in(0.0, GAMMA0_DEG, "deg", lo_open=True),
+        default=1.0,
+        help=f"the gamma grid of 'oracle' (deg), in (0, {GAMMA0_DEG:g}] (1)",
+    )
     ap.add_argument(
         "--env-kwargs",
         default=None,
@@ -101,18 +135,32 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--readme", metavar="README.md", help=f"replace its {README_START} block")
     ap.add_argument("--plots", metavar="DIR", help="write the figures (PNG) here")
     ap.add_argument("--executor", choices=("process", "serial", "ray"), default=None)
-    ap.add_argument("--workers", type=int, default=None, help="default: every core")
+    ap.add_argument(
+        "--workers", type=int_in(1), default=None, help="in [1, inf) (default: every core)"
+    )
     ap.add_argument(
         "--ray",
         metavar="ADDRESS",
         default=None,
         help="run on Ray: 'auto' (running cluster), 'local' (start one here) or ray://host:port",
     )
-    ap.add_argument("--shard-episodes", type=int, default=256, help="episodes per unit of work")
-    ap.add_argument("--slots", type=int, default=64, help="episodes stepped side by side")
+    ap.add_argument(
+        "--shard-episodes",
+        type=int_in(1),
+        default=256,
+        help="episodes per unit of work, in [1, inf) (256)",
+    )
+    ap.add_argument(
+        "--slots", type=int_in(1), default=64, help="episodes stepped side by side (64)"
+    )
     ap.add_argument("--stats-backend", choices=("auto", "rliable", "scipy"), default="auto")
     add_bootstrap_arguments(ap)
-    ap.add_argument("--confidence", type=float, default=0.95)
+    ap.add_argument(
+        "--confidence",
+        type=float,
+        default=0.95,
+        help="of the intervals, in [0.5, 1) (0.95)",
+    )
     ap.add_argument("--no-progress", action="store_true")
     ap.add_argument(
         "--no-cache",
@@ -143,11 +191,13 @@ def _first(sset: ScenarioSet, n, flag: str) -> list:
     scenarios = sset.scenarios
     if n is None:
         return scenarios
-    if not 1 <= n <= len(scenarios):
+    try:
+        n = int_in(1, len(scenarios))(str(n))
+    except argparse.ArgumentTypeError:
         raise BenchmarkError(
             f"{flag} must be in [1, {len(scenarios)}] ({sset.name} has {len(scenarios)} "
             f"scenarios), got {n}"
-        )
+        ) from None
     return scenarios[:n]
 
 
@@ -185,10 +235,11 @@ def probe_output(path: Path, what: str) -> None:
 
 def input_files(args, policies=()) -> list[tuple[str, str]]:
     """What the run reads, that no output may replace: the scenario files and the policies'
-    run directories (and files)."""
+    runs, each learned policy's whole run directory (``RUN`` of ``ppo:RUN/best``) included
+    (:func:`agents.benchmark.specs.input_paths`)."""
     sets = (("--scenarios", args.scenarios), ("--validation", args.validation))
     found = [(flag, name) for flag, name in sets if name and os.path.exists(name)]
-    return found + [(f"--policies {p.label}", r) for p in policies for r in p.runs]
+    return found + input_paths(policies)
 
 
 def check_outputs(args, inputs=()) -> None:
@@ -454,14 +505,25 @@ def json_bytes(doc: dict, path) -> bytes:
 
 
 def write_outputs(doc: dict, args: argparse.Namespace) -> list[str]:
-    """Every output atomically (deploy_env.files); the JSON last: it marks a finished run."""
+    """Every output, all or nothing (:class:`~deploy_env.outputs.StagedOutputs`): each
+    written to a temporary file beside it, then all moved into place (the JSON last: it marks
+    a finished run); on a failure or an interruption nothing is left, not even a directory
+    made for them."""
+    with StagedOutputs() as out:
+        stage_outputs(doc, args, out)
+    return [str(p) for p in out.targets]
+
+
+def stage_outputs(doc: dict, args: argparse.Namespace, out: StagedOutputs) -> None:
+    """Write every output of ``args`` to ``out`` (staged, not yet in place)."""
     results = doc["results"]
-    written = []
     table = markdown_table(results)
     if args.plots:
-        from agents.benchmark.plots import make_plots
+        from agents.benchmark.plots import PLOT_FILES, make_plots
 
-        written += [str(p) for p in make_plots(results, args.plots)]
+        out.directory(args.plots, "--plots")
+        tmps = [out.path(Path(args.plots) / n, "--plots", suffix=".png") for n in PLOT_FILES]
+        make_plots(results, args.plots, paths=tmps)
     for path, what, text in (
         (args.csv, "--csv", lambda: summary_csv(results)),
         (args.episodes_csv, "--episodes-csv", lambda: episodes_csv(results)),
@@ -474,9 +536,7 @@ def write_outputs(doc: dict, args: argparse.Namespace) -> list[str]:
         (args.json, "--json", lambda: json_bytes(doc, args.json)),
     ):
         if path:
-            atomic_write(path, text(), what)
-            written.append(path)
-    return written
+            out.write(path, text(), what)
 
 
 def results_equal(a: dict, b: dict) -> bool:
@@ -486,14 +546,18 @@ def results_equal(a: dict, b: dict) -> bool:
 
 def main(argv=None) -> int:
     """The command line; 0 on success, 2 on bad input (one line on stderr), 130 / 143 if
-    interrupted by SIGINT / SIGTERM (workers stopped, no output written)."""
+    interrupted by SIGINT / SIGTERM (workers stopped, no output written: the outputs are
+    moved into place together at the end, :class:`~deploy_env.outputs.StagedOutputs`)."""
     ap = build_parser()
     args = ap.parse_args(argv)
+    out = StagedOutputs(report=_report_written)
     with sigterm_as_interrupt():
         try:
             pl = plan(args)
             doc = run(pl)  # raises BenchmarkError only before any episode ran (Ray unreachable)
-            written = write_outputs(doc, args)
+            with out:
+                stage_outputs(doc, args, out)
+                print(markdown_table(doc["results"]), flush=True)
         except (BenchmarkError, OutputPathError) as e:
             print(f"{ap.prog}: error: {e}", file=sys.stderr)
             return 2
@@ -501,8 +565,12 @@ def main(argv=None) -> int:
             print(f"{ap.prog}: error: cannot write {e.filename}: {e.strerror}", file=sys.stderr)
             return 2
         except KeyboardInterrupt as e:
+            if out.committed:  # arrived once every output was in place
+                return interrupted(ap.prog, e, "after every output was written")
             return interrupted(ap.prog, e, "workers stopped, no output written")
-    for path in written:
-        print(f"wrote {path}", file=sys.stderr)
-    print(markdown_table(doc["results"]))
     return 0
+
+
+def _report_written(paths) -> None:
+    for path in paths:
+        print(f"wrote {path}", file=sys.stderr, flush=True)

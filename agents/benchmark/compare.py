@@ -21,7 +21,7 @@ from agents import stats
 from agents.benchmark.analysis import returns_matrix, success_matrix
 from agents.benchmark.results_file import read_results
 from agents.cliutil import add_bootstrap_arguments
-from deploy_env.cli import Parser
+from deploy_env.cli import Parser, run
 
 PROG = "python -m agents.benchmark.compare"
 
@@ -70,4 +70,4 @@ def main(argv=None) -> dict:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(run(main, prog=PROG))

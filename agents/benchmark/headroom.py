@@ -41,15 +41,16 @@ import time
 
 import numpy as np
 
-from agents.benchmark.specs import BenchmarkError, parse_policies, prepare_learned
+from agents.benchmark.specs import BenchmarkError, input_paths, parse_policies, prepare_learned
 from agents.evaluation import comparison_row, summarize
 from agents.policies.search.oracle import constant_choice, gamma_sweep, oracle_records
 from agents.policies.search.planner import ClairvoyantPlanner
 from agents.scenarios import load_scenarios
 from agents.scenarios.sets import FAMILIES, family_set_name
 from deploy_env import checks
-from deploy_env.cli import Parser, fail, interrupted, sigterm_as_interrupt
-from deploy_env.files import OutputPathError, atomic_write, check_outputs
+from deploy_env.cli import Parser, fail, interrupted, named_int_in, run, sigterm_as_interrupt
+from deploy_env.files import OutputPathError, check_outputs
+from deploy_env.outputs import StagedOutputs
 
 PROG = "python -m agents.benchmark.headroom"
 
@@ -223,11 +224,26 @@ def main(argv=None) -> int:
         description="Headroom of each task variant: best constant gamma, "
         "open-loop oracle, clairvoyant planner and learned policies.",
     )
-    ap.add_argument("--variants", default="random,strong,gusty")
-    ap.add_argument("--episodes", type=int, default=300)
-    ap.add_argument("--validation-episodes", type=int, default=300)
-    ap.add_argument("--plan-episodes", type=int, default=100)
-    ap.add_argument("--plan-every", type=int, default=4)
+    ap.add_argument(
+        "--variants",
+        default="random,strong,gusty",
+        help=f"comma-separated, each once, of {', '.join(FAMILIES)} (random,strong,gusty)",
+    )
+    ap.add_argument(
+        "--episodes", type=named_int_in("--episodes", 1, 1000), default=300, help="(300)"
+    )
+    ap.add_argument(
+        "--validation-episodes",
+        type=named_int_in("--validation-episodes", 1, 1000),
+        default=300,
+        help="(300)",
+    )
+    ap.add_argument(
+        "--plan-episodes", type=named_int_in("--plan-episodes", 0, 1000), default=100, help="(100)"
+    )
+    ap.add_argument(
+        "--plan-every", type=named_int_in("--plan-every", 1, 1000), default=4, help="(4)"
+    )
     ap.add_argument(
         "--plan-oracle-failures",
         action="store_true",
@@ -250,6 +266,9 @@ def main(argv=None) -> int:
                 raise ValueError(f"--variants: unknown variant {f!r}; known {list(FAMILIES)}")
         if not families:
             raise ValueError(f"--variants: give at least one of {', '.join(FAMILIES)}")
+        twice = sorted({f for f in families if families.count(f) > 1})
+        if twice:
+            raise ValueError(f"--variants: {', '.join(twice)} listed twice; give each once")
         checks.integer("--episodes", args.episodes, 1, 1000)
         checks.integer("--validation-episodes", args.validation_episodes, 1, 1000)
         checks.integer("--plan-episodes", args.plan_episodes, 0, 1000)
@@ -258,7 +277,7 @@ def main(argv=None) -> int:
         bases = parse_policies(args.plan_bases) if args.plan_bases else []
         check_outputs(
             [("--json", args.json), ("--markdown", args.markdown)],
-            [(f"--policies {p.label}", r) for p in policies + bases for r in p.runs],
+            input_paths(policies + bases),
         )
         policies = prepare_learned(policies, {}) if policies else []
         plan_bases = load_plan_bases(args.plan_bases)
@@ -267,6 +286,7 @@ def main(argv=None) -> int:
     command = "python -m agents.benchmark.headroom " + " ".join(
         sys.argv[1:] if argv is None else argv
     )
+    out = StagedOutputs()
     try:
         with sigterm_as_interrupt():
             results = [
@@ -283,17 +303,20 @@ def main(argv=None) -> int:
                 )
                 for f in families
             ]
+            text = markdown(results, command.strip())
+            with out:  # both outputs or neither (deploy_env.outputs)
+                if args.json:
+                    doc = json.dumps({"command": command, "variants": results}, indent=1)
+                    out.write(args.json, doc, "--json")
+                if args.markdown:
+                    out.write(args.markdown, text, "--markdown")
+                print(text, flush=True)
     except KeyboardInterrupt as e:
-        return interrupted(PROG, e)
-    text = markdown(results, command.strip())
-    print(text)
-    if args.json:
-        doc = json.dumps({"command": command, "variants": results}, indent=1)
-        atomic_write(args.json, doc, "--json")
-    if args.markdown:
-        atomic_write(args.markdown, text, "--markdown")
+        return interrupted(
+            PROG, e, "after every output was written" if out.committed else "nothing written"
+        )
     return 0
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(run(main, prog=PROG))

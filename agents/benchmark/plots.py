@@ -169,11 +169,14 @@ def plot_distributions(results, path):
     return out
 
 
-def make_plots(results: dict, out_dir) -> list[Path]:
-    """Write the three figures (:data:`PLOT_FILES`) into ``out_dir``; their paths."""
+def make_plots(results: dict, out_dir, paths=None) -> list[Path]:
+    """Write the three figures (:data:`PLOT_FILES`) into ``out_dir``; their paths.  ``paths``:
+    the files to write them to instead, in the order of :data:`PLOT_FILES` (the benchmark's
+    staged temporary files, :mod:`deploy_env.outputs`)."""
     d = Path(out_dir)
     draw = (plot_success_vs_sidewind, plot_best_gamma, plot_distributions)
-    return [f(results, d / name) for f, name in zip(draw, PLOT_FILES, strict=True)]
+    paths = [d / name for name in PLOT_FILES] if paths is None else [Path(p) for p in paths]
+    return [f(results, path) for f, path in zip(draw, paths, strict=True)]
 
 
 def main(argv=None) -> int:
@@ -194,10 +197,20 @@ def main(argv=None) -> int:
         results = read_results(args.json)
     except ValueError as e:
         ap.error(str(e))
-    for p in make_plots(results, args.dir):
-        print(f"wrote {p}")
+    from deploy_env.outputs import StagedOutputs
+
+    def report(paths):
+        for p in paths:
+            print(f"wrote {p}", flush=True)
+
+    with StagedOutputs(report=report) as out:  # the three figures or none
+        out.directory(args.dir, "DIR")
+        tmps = [out.path(args.dir / name, "DIR", suffix=".png") for name in PLOT_FILES]
+        make_plots(results, args.dir, paths=tmps)
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from deploy_env.cli import run
+
+    sys.exit(run(main, prog="python -m agents.benchmark.plots"))

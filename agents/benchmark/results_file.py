@@ -16,9 +16,12 @@ from __future__ import annotations
 import gzip
 import json
 import math
+import os
+import stat
 from pathlib import Path
 
 from deploy_env import checks
+from deploy_env.files import path_kind
 
 RECORD_OPTIONAL = ("completion_time", "I_B", "I_C", "transmission_impulse", "peak_roll_deg")
 """Per-episode numbers a record may have (a number, or null where not defined); the figures
@@ -155,13 +158,40 @@ def check_results(res, where: str = "results", needs=SECTIONS) -> dict:
     return res
 
 
+MAX_BYTES = 4 << 30
+"""The largest ``--json`` read (4 GiB; the full benchmark's is some tens of MB)."""
+
+
+def _read_regular_file(p: Path) -> bytes:
+    """The bytes of ``p`` if it is a regular file (ValueError naming what it is otherwise: a
+    FIFO would block the read for ever, a device never end).  Opened without blocking and
+    checked on the open file, so that what is read is what was checked."""
+    fd = os.open(p, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise ValueError(
+                f"{p}: is {path_kind(st.st_mode)}; give a regular file (a benchmark --json)"
+            )
+        if st.st_size > MAX_BYTES:
+            raise ValueError(
+                f"{p}: {st.st_size} bytes, more than a benchmark --json ({MAX_BYTES} at most)"
+            )
+        with os.fdopen(fd, "rb") as f:
+            fd = -1
+            return f.read()
+    finally:
+        if fd >= 0:
+            os.close(fd)
+
+
 def read_results(path, needs=SECTIONS) -> dict:
     """The ``results`` of a benchmark run's ``--json`` (gzip-compressed if its name ends in
     ``.gz``), checked (:func:`check_results`); ValueError naming the file (and the field) if it
     is none."""
     p = Path(path)
     try:
-        raw = p.read_bytes()
+        raw = _read_regular_file(p)
         doc = json.loads(gzip.decompress(raw) if p.name.endswith(".gz") else raw)
     except (gzip.BadGzipFile, EOFError) as e:
         raise ValueError(f"{p}: not a gzip-compressed benchmark --json ({e})") from None

@@ -21,11 +21,16 @@ from __future__ import annotations
 import glob
 import os
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from agents.evaluation import evaluate
 from agents.policies.fixed_gamma import FixedGamma, check_gamma, gamma_grid
 from agents.policies.search.oracle import CONSTANT_STEP_DEG, evaluate_oracle, gamma_sweep
 from deploy_env.envs.observation import observation_sets_by_size
+
+RUN_CONFIG = "config.json"
+"""The file of a run directory (train.py's, a distilled student's) that marks it a run; the
+model of ``RUN/best`` reads its algorithm from ``RUN/config.json`` too."""
 
 
 class BenchmarkError(ValueError):
@@ -348,12 +353,50 @@ def parse_policies(tokens, oracle_step: float = 1.0) -> list[PolicySpec]:
     dup = sorted({x for x in labels if labels.count(x) > 1})
     if dup:
         raise BenchmarkError(f"policy listed twice: {dup}")
+    seen: dict = {}
+    for p in out:  # one policy under two labels (oracle, oracle:1 at --oracle-step 1)
+        if not p.runs:
+            key = (p.kind, tuple(sorted(p.params.items())))
+            if key in seen:
+                raise BenchmarkError(
+                    f"policy listed twice: {seen[key]!r} and {p.label!r} are the same "
+                    f"{p.kind} policy ({', '.join(f'{k} {v:g}' for k, v in key[1])}); "
+                    "give it once"
+                )
+            seen[key] = p.label
     runs = [os.path.realpath(r) for p in out for r in p.runs]
     twice = sorted({r for r in runs if runs.count(r) > 1})
     if twice:
         raise BenchmarkError(f"run directory given twice: {twice} (each run is one seed)")
     if not out:
         raise BenchmarkError("no policy given (--policies)")
+    return out
+
+
+def run_root(path) -> str:
+    """The run directory a learned policy's path belongs to: the nearest of the path (its
+    directory for a model ``.zip``), its parent and grandparent that holds the run's
+    ``config.json`` (``RUN/best``, ``RUN/checkpoints/step_N`` -> ``RUN``), else the path's
+    directory itself.  Every file of it is an input that no output may replace."""
+    p = Path(path)
+    d = p.parent if p.suffix == ".zip" and not p.is_dir() else p
+    for anc in (d, d.parent, d.parent.parent):
+        if (anc / RUN_CONFIG).is_file():
+            return str(anc)
+    return str(d)
+
+
+def input_paths(policies) -> list[tuple[str, str]]:
+    """``(what, path)`` of what the policies read: every run (file or directory) and, for a
+    learned policy, the whole run directory it belongs to (:func:`run_root`)."""
+    out = []
+    for p in policies:
+        for r in p.runs:
+            out.append((f"--policies {p.label}", r))
+            if p.kind == Learned.name and not str(r).startswith("pretrained:"):
+                root = run_root(r)
+                if os.path.realpath(root) != os.path.realpath(r):
+                    out.append((f"--policies {p.label} (its run directory)", root))
     return out
 
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from agents.benchmark.analysis import success_matrix
 from agents.benchmark.results_file import read_results
-from deploy_env.cli import Parser
+from deploy_env.cli import Parser, run
 
 PROG = "python -m agents.benchmark.union"
 
@@ -74,4 +74,4 @@ def main(argv=None) -> dict:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(run(main, prog=PROG))
