@@ -135,35 +135,17 @@ def test_distill_refuses_a_teacher_given_twice(tmp_path):
 def test_distill_init_is_compared_with_the_teachers_as_directories(tmp_path, monkeypatch):
     a, b = fake_runs()
     monkeypatch.chdir(a.parent)
+    cache = str(tmp_path / "DC")
+
+    def student(init: str, out: str) -> str:
+        argv = ["student", "--teachers", "a", "--init", init, "--out", out, "--cache", cache]
+        return _refused(lambda: distill(*argv))
+
     # ./a is the teacher a: the check that follows (the student's --out holds a run) is reached
-    text = _refused(
-        lambda: distill(
-            "student",
-            "--teachers",
-            "a",
-            "--init",
-            "./a",
-            "--out",
-            str(b),
-            "--cache",
-            str(tmp_path / "DC"),
-        )  # fmt: skip
-    )
+    text = student("./a", str(b))
     assert "not one of the teachers" not in text and "must be one of" not in text, text
     assert "already holds a run" in text, text
-    text = _refused(
-        lambda: distill(
-            "student",
-            "--teachers",
-            "a",
-            "--init",
-            "./b",
-            "--out",
-            "c",
-            "--cache",
-            str(tmp_path / "DC"),
-        )  # fmt: skip
-    )
+    text = student("./b", "c")
     assert "--init must be one of the teachers ['a'], got './b'" in text
 
 
