@@ -48,6 +48,7 @@ import time
 from pathlib import Path
 
 from deploy_env import cli
+from deploy_env.outputs import StagedOutputs
 from deploy_env.paper import plots, report
 from deploy_env.paper.findings import run_study
 from deploy_env.physics.params import AircraftParams
@@ -102,10 +103,11 @@ def main(argv=None) -> int:
     out = Path(args.out)
     t_start = time.time()
     study = run_study(params, jobs=args.jobs, quick=args.quick)
-    out.mkdir(parents=True, exist_ok=True)  # only now: an interrupted study leaves nothing
-    plots.draw(study["figures"], out)
     numbers = {**study["numbers"], "run_time_s": round(time.time() - t_start, 1)}
-    report.write(numbers, out)
+    with StagedOutputs() as stage:  # every figure and both key-number files, or none
+        stage.directory(out, "--out")
+        plots.draw(study["figures"], out, stage)
+        report.write(numbers, out, stage)
     print(report.markdown(numbers))
     print(f"wrote {args.out} in {numbers['run_time_s']} s", file=sys.stderr)
     return 0

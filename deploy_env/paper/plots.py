@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from deploy_env.files import atomic_path
+from deploy_env.outputs import StagedOutputs
 from deploy_env.paper.studies import (
     DEADLINE,
     FINDING5_ELEVATION_DEG,
@@ -40,16 +41,21 @@ _K_COLOURS = ("#1f4e9c", "#d9822b", "#7a3c9c", "#2a9d8f", "#b8860b", "#555555")
 _SYM_COLOURS = ("#1f4e9c", "#d9822b", "#7a3c9c", "#2a9d8f", "#b8860b", "#555555")
 
 
-def draw(figures: dict, out: Path) -> None:
-    """Every figure of ``run_study(...)["figures"]`` into the directory ``out`` (existing)."""
-    fig1_no_sidewind(figures["fig1"], out / "fig1_no_sidewind.png")
-    fig4_max_sidewind(figures["fig4"], out / "fig4_max_sidewind_vs_gamma.png")
-    fig5_deployment_time(figures["figs5_7"], out / "fig5_deployment_time_vs_gamma.png")
-    fig6_lock_impulse(figures["figs5_7"], out / "fig6_lock_impulse_vs_gamma.png")
-    fig7_peak_roll(figures["figs5_7"], out / "fig7_peak_roll_vs_gamma.png")
-    fig2_hinge_angles(figures["fig2"], out / "fig2_hinge_angles_gamma45.png")
-    fig3_impulse_vs_launch_speed(figures["fig3"], out / "fig3_impulse_vs_launch_speed.png")
-    fig8_head_back_wind(figures["fig8"], out / "fig8_head_back_wind.png")
+def draw(figures: dict, out: Path, stage: StagedOutputs | None = None) -> None:
+    """Every figure of ``run_study(...)["figures"]`` into the directory ``out`` (existing), or
+    staged for it in ``stage`` (all of them or none: :class:`~deploy_env.outputs.StagedOutputs`)."""
+    for draw_one, key, name in (
+        (fig1_no_sidewind, "fig1", "fig1_no_sidewind.png"),
+        (fig4_max_sidewind, "fig4", "fig4_max_sidewind_vs_gamma.png"),
+        (fig5_deployment_time, "figs5_7", "fig5_deployment_time_vs_gamma.png"),
+        (fig6_lock_impulse, "figs5_7", "fig6_lock_impulse_vs_gamma.png"),
+        (fig7_peak_roll, "figs5_7", "fig7_peak_roll_vs_gamma.png"),
+        (fig2_hinge_angles, "fig2", "fig2_hinge_angles_gamma45.png"),
+        (fig3_impulse_vs_launch_speed, "fig3", "fig3_impulse_vs_launch_speed.png"),
+        (fig8_head_back_wind, "fig8", "fig8_head_back_wind.png"),
+    ):
+        path = out / name if stage is None else stage.path(out / name, "figure", ".png")
+        draw_one(figures[key], path)
 
 
 def _figure(nrows=1, ncols=1, size=(7.0, 4.4), **kw):

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from deploy_env.files import atomic_write
+from deploy_env.outputs import StagedOutputs
 from deploy_env.paper.studies import (
     DEADLINE,
     FINDING5_ELEVATION_DEG,
@@ -22,10 +23,18 @@ from deploy_env.paper.studies import (
 __all__ = ["markdown", "write"]
 
 
-def write(numbers: dict, out: Path) -> None:
-    """``key_numbers.json`` and ``key_numbers.md`` of ``numbers`` into the directory ``out``."""
-    atomic_write(out / "key_numbers.json", json.dumps(numbers, indent=2, default=_json_default))
-    atomic_write(out / "key_numbers.md", markdown(numbers))
+def write(numbers: dict, out: Path, stage: StagedOutputs | None = None) -> None:
+    """``key_numbers.json`` and ``key_numbers.md`` of ``numbers`` into the directory ``out``,
+    or staged for it in ``stage`` (:class:`~deploy_env.outputs.StagedOutputs`)."""
+    texts = {
+        "key_numbers.json": json.dumps(numbers, indent=2, default=_json_default),
+        "key_numbers.md": markdown(numbers),
+    }
+    for name, text in texts.items():
+        if stage is None:
+            atomic_write(out / name, text)
+        else:
+            stage.write(out / name, text, name)
 
 
 def _json_default(x):
