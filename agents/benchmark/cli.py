@@ -191,13 +191,11 @@ def _first(sset: ScenarioSet, n, flag: str) -> list:
     scenarios = sset.scenarios
     if n is None:
         return scenarios
-    try:
-        n = int_in(1, len(scenarios))(str(n))
-    except argparse.ArgumentTypeError:
+    if not 1 <= n <= len(scenarios):
         raise BenchmarkError(
             f"{flag} must be in [1, {len(scenarios)}] ({sset.name} has {len(scenarios)} "
             f"scenarios), got {n}"
-        ) from None
+        )
     return scenarios[:n]
 
 
@@ -519,11 +517,9 @@ def stage_outputs(doc: dict, args: argparse.Namespace, out: StagedOutputs) -> No
     results = doc["results"]
     table = markdown_table(results)
     if args.plots:
-        from agents.benchmark.plots import PLOT_FILES, make_plots
+        from agents.benchmark.plots import stage_plots
 
-        out.directory(args.plots, "--plots")
-        tmps = [out.path(Path(args.plots) / n, "--plots", suffix=".png") for n in PLOT_FILES]
-        make_plots(results, args.plots, paths=tmps)
+        stage_plots(results, args.plots, out, "--plots")
     for path, what, text in (
         (args.csv, "--csv", lambda: summary_csv(results)),
         (args.episodes_csv, "--episodes-csv", lambda: episodes_csv(results)),

@@ -47,7 +47,6 @@ from agents.policies.search.oracle import constant_choice, gamma_sweep, oracle_r
 from agents.policies.search.planner import ClairvoyantPlanner
 from agents.scenarios import load_scenarios
 from agents.scenarios.sets import FAMILIES, family_set_name
-from deploy_env import checks
 from deploy_env.cli import Parser, fail, interrupted, named_int_in, run, sigterm_as_interrupt
 from deploy_env.files import OutputPathError, check_outputs
 from deploy_env.outputs import StagedOutputs
@@ -269,10 +268,6 @@ def main(argv=None) -> int:
         twice = sorted({f for f in families if families.count(f) > 1})
         if twice:
             raise ValueError(f"--variants: {', '.join(twice)} listed twice; give each once")
-        checks.integer("--episodes", args.episodes, 1, 1000)
-        checks.integer("--validation-episodes", args.validation_episodes, 1, 1000)
-        checks.integer("--plan-episodes", args.plan_episodes, 0, 1000)
-        checks.integer("--plan-every", args.plan_every, 1, 1000)
         policies = parse_policies(args.policies) if args.policies else []
         bases = parse_policies(args.plan_bases) if args.plan_bases else []
         check_outputs(

@@ -169,14 +169,15 @@ def plot_distributions(results, path):
     return out
 
 
-def make_plots(results: dict, out_dir, paths=None) -> list[Path]:
-    """Write the three figures (:data:`PLOT_FILES`) into ``out_dir``; their paths.  ``paths``:
-    the files to write them to instead, in the order of :data:`PLOT_FILES` (the benchmark's
-    staged temporary files, :mod:`deploy_env.outputs`)."""
-    d = Path(out_dir)
+def stage_plots(results: dict, out_dir, stage, what: str) -> list[Path]:
+    """The three figures (:data:`PLOT_FILES`) drawn and staged for the directory ``out_dir``
+    in ``stage`` (a :class:`~deploy_env.outputs.StagedOutputs`: moved into place with the
+    command's other outputs, or not at all); their target paths."""
+    d = stage.directory(out_dir, what)
     draw = (plot_success_vs_sidewind, plot_best_gamma, plot_distributions)
-    paths = [d / name for name in PLOT_FILES] if paths is None else [Path(p) for p in paths]
-    return [f(results, path) for f, path in zip(draw, paths, strict=True)]
+    for f, name in zip(draw, PLOT_FILES, strict=True):
+        f(results, stage.path(d / name, what, suffix=".png"))
+    return [d / name for name in PLOT_FILES]
 
 
 def main(argv=None) -> int:
@@ -204,9 +205,7 @@ def main(argv=None) -> int:
             print(f"wrote {p}", flush=True)
 
     with StagedOutputs(report=report) as out:  # the three figures or none
-        out.directory(args.dir, "DIR")
-        tmps = [out.path(args.dir / name, "DIR", suffix=".png") for name in PLOT_FILES]
-        make_plots(results, args.dir, paths=tmps)
+        stage_plots(results, args.dir, out, "DIR")
     return 0
 
 
