@@ -95,9 +95,10 @@ COMMAND_LINE_KINDS = {"Refused", "CommandError"}
 """The test files' names for a command line's refusal (its exit status and stderr line)."""
 
 
-def _kinds_text(kinds: set, last: str = "or") -> str:
+def _kinds_text(kinds: set) -> str:
+    """```A`, `B` or `C``` of the error types' names, sorted."""
     names = [f"`{k}`" for k in sorted(kinds)]
-    return ", ".join(names[:-1]) + f" {last} " + names[-1] if len(names) > 1 else "".join(names)
+    return ", ".join(names[:-1]) + " or " + names[-1] if len(names) > 1 else "".join(names)
 
 
 def table(cases: dict[str, list]) -> tuple[str, int]:
@@ -142,7 +143,7 @@ def table(cases: dict[str, list]) -> tuple[str, int]:
         f"{count} bad inputs over {len(cases)} test files, all {count} refused with the message "
         f"shown: the library raises {_kinds_text(kinds - COMMAND_LINE_KINDS)} naming the "
         "argument; a command line (the tests' "
-        f"{_kinds_text(kinds & COMMAND_LINE_KINDS, 'or')}) prints one line on stderr and exits "
+        f"{_kinds_text(kinds & COMMAND_LINE_KINDS)}) prints one line on stderr and exits "
         "with status 2.",
     ]
     return "\n".join(head + rows + foot) + "\n", count

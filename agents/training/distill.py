@@ -237,15 +237,27 @@ def _labeler(teachers: dict, teacher_of: dict):
     return label
 
 
+INTEGER_SETTINGS = {
+    "epochs": (1, 10_000),
+    "batch": (1, 10**7),
+    "dagger_rounds": (0, 100),
+    "seed": (0, 2**31 - 1),
+}
+"""The cloning's integer settings and their ranges (:func:`check_settings`, the flags)."""
+LR_RANGE = (0.0, 1.0)  # open below
+PATCH_WEIGHT_RANGE = (0.0, 1e6)
+
+
 def check_settings(epochs, lr, batch, patch_weight, dagger_rounds, seed) -> tuple:
     """The cloning's settings, checked (a ValueError naming the first bad one)."""
+    ints = INTEGER_SETTINGS
     return (
-        checks.integer("epochs", epochs, 1, 10_000),
-        checks.number("lr", lr, 0.0, 1.0, lo_open=True),
-        checks.integer("batch", batch, 1, 10**7),
-        checks.number("patch_weight", patch_weight, 0.0, 1e6),
-        checks.integer("dagger_rounds", dagger_rounds, 0, 100),
-        checks.integer("seed", seed, 0, 2**31 - 1),
+        checks.integer("epochs", epochs, *ints["epochs"]),
+        checks.number("lr", lr, *LR_RANGE, lo_open=True),
+        checks.integer("batch", batch, *ints["batch"]),
+        checks.number("patch_weight", patch_weight, *PATCH_WEIGHT_RANGE),
+        checks.integer("dagger_rounds", dagger_rounds, *ints["dagger_rounds"]),
+        checks.integer("seed", seed, *ints["seed"]),
     )
 
 
@@ -465,12 +477,13 @@ def main(argv=None) -> None:
     p.add_argument("--workers", type=int_in(1, 64), default=1, help="prepare: processes")
     p.add_argument("--init", help="student: the teacher it starts from")
     p.add_argument("--out", type=Path, help="student: its run directory (a new one)")
-    p.add_argument("--epochs", type=int_in(1, 10_000), default=30)
-    p.add_argument("--lr", type=float_in(0.0, 1.0, lo_open=True), default=1e-3)
-    p.add_argument("--batch", type=int_in(1, 10**7), default=2048)
-    p.add_argument("--patch-weight", type=float_in(0.0, 1e6), default=5.0)
-    p.add_argument("--dagger-rounds", type=int_in(0, 100), default=1)
-    p.add_argument("--seed", type=int_in(0, 2**31 - 1), default=0)
+    ints = INTEGER_SETTINGS
+    p.add_argument("--epochs", type=int_in(*ints["epochs"]), default=30)
+    p.add_argument("--lr", type=float_in(*LR_RANGE, lo_open=True), default=1e-3)
+    p.add_argument("--batch", type=int_in(*ints["batch"]), default=2048)
+    p.add_argument("--patch-weight", type=float_in(*PATCH_WEIGHT_RANGE), default=5.0)
+    p.add_argument("--dagger-rounds", type=int_in(*ints["dagger_rounds"]), default=1)
+    p.add_argument("--seed", type=int_in(*ints["seed"]), default=0)
     args = p.parse_args(argv)
     if args.n_plain + args.n_corner < 1:
         raise fail(
@@ -481,8 +494,6 @@ def main(argv=None) -> None:
     try:
         with sigterm_as_interrupt():
             teachers = _expand(args.teachers)
-            if args.init is not None:
-                args.init = teacher_named(args.init, teachers)
             scenarios = pool_scenarios(args.n_plain, args.n_corner, args.variant)
             env_kwargs = dict(FAMILIES[args.variant].env_kwargs) or None
             workers = args.workers
