@@ -1,5 +1,7 @@
 """The release-option policy, its one-decision environment and a tiny training run."""
 
+import tempfile
+
 import numpy as np
 import pytest
 
@@ -136,7 +138,8 @@ def _synthetic(n, rng):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("method", ["bc+pg", "bc+ppo"])
-def test_tiny_training_run_finds_the_corner(method):
+def test_tiny_training_run_finds_the_corner(method, tmp_path, monkeypatch):
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # SB3's default logger's home
     rng = np.random.default_rng(0)
     train, val = _synthetic(400, rng), _synthetic(200, rng)
     const = max(val["R"][:, j].mean() for j in range(GRID_DEG.size))
@@ -145,6 +148,7 @@ def test_tiny_training_run_finds_the_corner(method):
     ret, succ = val_score(res["chooser"], val)
     assert ret > const + 1.0 and succ > 0.95
     assert res["selected"]["val_return"] == pytest.approx(ret)
+    assert list(tmp_path.glob("SB3-*")) == []  # no empty tempdir/SB3-<date> left behind
 
 
 def test_paired_bootstrap():

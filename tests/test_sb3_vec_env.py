@@ -20,6 +20,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecCheckNan, VecEnv, V
 from test_env import CONFIGS, ENV_ID, FINAL_KEYS
 
 import deploy_env  # noqa: F401  (registers the environment)
+from agents.training.callbacks import silent_logger
 from deploy_env.envs.sb3 import WingDeploySB3VecEnv
 from deploy_env.envs.wing_deploy import WingDeployEnv
 
@@ -315,6 +316,7 @@ def test_ppo_trains_on_it():
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         model = PPO("MlpPolicy", venv, n_steps=64, batch_size=64, seed=0, device="cpu")
+        model.set_logger(silent_logger())
         model.learn(256)
     relevant = [str(w.message) for w in caught if "deploy_env" in str(w.filename)]
     assert relevant == []

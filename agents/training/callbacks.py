@@ -51,6 +51,16 @@ def csv_rows_until(path: Path, step: int | None = None) -> tuple[list[str], list
     return header, kept
 
 
+def silent_logger():
+    """An SB3 logger that writes nothing and makes no directory.
+
+    Without a logger of its own, ``learn`` configures SB3's default, which makes an empty
+    directory ``tempdir/SB3-<date and time>`` on every call and leaves it behind."""
+    from stable_baselines3.common.logger import Logger
+
+    return Logger(folder=None, output_formats=[])
+
+
 def make_logger(out: Path, stdout_every: int, resume_step: int | None, quiet: bool):
     """SB3 logger: csv (continued on resume), stdout (every ``stdout_every`` steps at most),
     tensorboard when installed."""

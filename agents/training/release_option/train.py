@@ -35,6 +35,7 @@ from agents import FixedGamma, stats
 from agents.evaluation import comparison_row, evaluate
 from agents.policies.release_option import MLPChooser, ReleaseOption
 from agents.scenarios import load_scenarios
+from agents.training.callbacks import silent_logger
 from agents.training.release_option.data import (
     CORNER_SEED0,
     FULL_GRID_DEG,
@@ -247,6 +248,7 @@ def _ppo_finetune(torch, train, val, best, net, mean, scale, seed, steps, check,
             net.load_state_dict(seq.state_dict())
             check("ppo", self.num_timesteps)
 
+    model.set_logger(silent_logger())  # (SB3's default leaves tempdir/SB3-<date>)
     model.learn(steps, callback=Check())
 
 
