@@ -72,8 +72,9 @@ class StagedOutputs:
     temporary path to hand a writer that takes a path); leaving the block normally commits
     (:meth:`commit`), an exception (KeyboardInterrupt too) discards (:meth:`discard`).
     ``committed`` says whether the outputs are in place; ``report`` (optional) is called with
-    the targets once they are, before the interruptions held back are looked at (so that a
-    command reports what it wrote without a window for an interruption after it).
+    the targets once they are (signals still held back), so that every "wrote ..." line it
+    prints is true: an interruption that arrives while it prints leaves the outputs, complete,
+    and is raised after it.
     """
 
     def __init__(self, report=None):
@@ -143,9 +144,7 @@ class StagedOutputs:
                     os.chmod(tmp, file_mode(p))
                     os.replace(tmp, p)
                     done.append((p, backup))
-                if self._report is not None:  # "wrote ...": an interruption meanwhile undoes
-                    self._report(self.targets)
-                interrupted = _pending(caught)
+                interrupted = _pending(caught)  # the commit point
             except BaseException:
                 self._undo(done)
                 self.discard()
@@ -159,8 +158,11 @@ class StagedOutputs:
                         with contextlib.suppress(OSError):
                             backup.unlink()
                 self.committed = True
+                if self._report is not None:  # "wrote ...", true from here on
+                    self._report(self.targets)
         # a signal held back during the moves was raised again on leaving the block (its
-        # handler raises): the moves were undone, nothing is written
+        # handler raises): the moves were undone, nothing is written.  One held back while the
+        # outputs were reported is raised too, and the outputs, complete, stay.
         if interrupted is not None:
             raise interrupted
 

@@ -86,20 +86,43 @@ def test_a_failed_write_leaves_nothing_and_keeps_what_was_there(tmp_path, monkey
     assert (tmp_path / "m.md").read_text() == "the user's table\n"
 
 
-def test_an_interruption_while_the_outputs_are_moved_undoes_the_move(tmp_path):
+def test_an_interruption_while_the_outputs_are_moved_undoes_the_move(tmp_path, monkeypatch):
     old = tmp_path / "a.json"
     old.write_text("old\n")
+    replace, reported = os.replace, []
 
-    def interrupt_now(paths):  # while the signals are held back: delivered after the undo
-        os.kill(os.getpid(), signal.SIGINT)
+    def interrupt_on_the_last_move(src, dst):  # signals held back: delivered after the undo
+        replace(src, dst)
+        if Path(dst).name == "b.md":
+            os.kill(os.getpid(), signal.SIGINT)
 
-    out = StagedOutputs(report=interrupt_now)
+    monkeypatch.setattr(os, "replace", interrupt_on_the_last_move)
+    out = StagedOutputs(report=reported.append)
     with pytest.raises(KeyboardInterrupt):
         with out:
             out.write(old, "new\n", "--json")
             out.write(tmp_path / "d" / "e" / "b.md", "new\n", "--markdown")
-    assert not out.committed
+    assert not out.committed and reported == []  # nothing said to be written
     assert sorted(os.listdir(tmp_path)) == ["a.json"] and old.read_text() == "old\n"
+
+
+def test_an_interruption_while_the_outputs_are_reported_leaves_them(tmp_path):
+    old = tmp_path / "a.json"
+    old.write_text("old\n")
+    reported = []
+
+    def interrupt_while_reporting(paths):  # after the commit point: delivered after the report
+        os.kill(os.getpid(), signal.SIGINT)
+        reported.extend(paths)
+
+    out = StagedOutputs(report=interrupt_while_reporting)
+    with pytest.raises(KeyboardInterrupt):
+        with out:
+            out.write(old, "new\n", "--json")
+            out.write(tmp_path / "d" / "b.md", "new\n", "--markdown")
+    assert out.committed and reported == [old, tmp_path / "d" / "b.md"]
+    assert old.read_text() == "new\n" and (tmp_path / "d" / "b.md").read_text() == "new\n"
+    assert sorted(os.listdir(tmp_path)) == ["a.json", "d"]  # no temporary file, no backup
 
 
 # 3 ------------------------------------------------------------ --oracle-step checked always
