@@ -5,20 +5,22 @@ search policies in ``agents.policies.search``: oracle, planner), ``agents.evalua
 loop), ``agents.stats`` (intervals), ``agents.scenarios`` (seeded sets and files),
 ``agents.benchmark`` (``python -m agents.benchmark``) and ``agents.training`` (``train.py``; the
 release option's in ``agents.training.release_option``).  ``load_policy`` needs the agents
-extra (SB3) when called, not when imported.
+extra (SB3) when called, not when imported.  The names load on first use
+(:mod:`agents.lazy`): ``import agents`` loads none of the modules.
 """
 
-from agents.evaluation import evaluate, summarize
-from agents.policies.fixed_gamma import FixedGamma, gamma_grid
-from agents.policies.learned import load_policy
-from agents.policies.search.oracle import best_constant, evaluate_oracle
+from agents.lazy import exports
 
-__all__ = [
-    "FixedGamma",
-    "gamma_grid",
-    "evaluate",
-    "evaluate_oracle",
-    "best_constant",
-    "summarize",
-    "load_policy",
-]
+__getattr__, __dir__ = exports(
+    __name__,
+    {
+        "FixedGamma": "agents.policies.fixed_gamma",
+        "gamma_grid": "agents.policies.fixed_gamma",
+        "evaluate": "agents.evaluation",
+        "evaluate_oracle": "agents.policies.search.oracle",
+        "best_constant": "agents.policies.search.oracle",
+        "summarize": "agents.evaluation",
+        "load_policy": "agents.policies.learned",
+    },
+)
+__all__ = __dir__.names

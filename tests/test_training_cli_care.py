@@ -297,14 +297,25 @@ def test_a_real_sigint_leaves_what_its_message_says(tmp_path, when):
 # ------------------------------------------------------------------------------ 8. imports
 @pytest.mark.slow
 @pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
-def test_a_signal_during_the_imports_exits_cleanly(tmp_path, sig, code):
-    out = tmp_path / "r"
-    cmd = [sys.executable, str(ROOT / "train.py"), "--out", str(out), *SIGNALLED]
-    proc = subprocess.Popen(cmd, cwd=tmp_path, env=_env(), stderr=subprocess.PIPE, text=True)
-    time.sleep(0.4)  # train.py's imports take a second or two
+@pytest.mark.parametrize(
+    "prog, command",
+    [
+        ("train.py", [str(ROOT / "train.py"), "--out", "r", *SIGNALLED]),
+        ("python -m agents.training", ["-m", "agents.training", "--out", "r", *SIGNALLED]),
+        (
+            "python -m agents.benchmark",
+            ["-m", "agents.benchmark", "--policies", "fixed:70", "--json", "r/a.json"],
+        ),
+    ],
+)
+def test_a_signal_during_the_imports_exits_cleanly(tmp_path, sig, code, prog, command):
+    proc = subprocess.Popen(
+        [sys.executable, *command], cwd=tmp_path, env=_env(), stderr=subprocess.PIPE, text=True
+    )
+    time.sleep(0.4)  # the imports (numba's kernels, torch) take a second or two
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == code, err
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
-    assert "train.py: interrupted" in err, err
-    assert not out.exists()
+    assert f"{prog}: interrupted" in err, err
+    assert not (tmp_path / "r").exists()

@@ -30,58 +30,43 @@ depend on the executor.  Output (:mod:`~agents.benchmark.report`): the JSON has 
 ``"results"`` block, identical from run to run, and a ``"meta"`` block (date, host, timings).
 Every input is checked before any episode runs; a bad one is one line on stderr and exit
 status 2; every file is written atomically at the end (the JSON last); SIGINT or SIGTERM stop
-the workers and write nothing (exit status 130 for SIGINT, 143 for SIGTERM).
+the workers and write nothing (exit status 130 for SIGINT, 143 for SIGTERM).  The names below
+load on first use (:mod:`agents.lazy`).
 """
 
-from agents.benchmark.analysis import METRICS, analyze, episode_values
-from agents.benchmark.cli import build_parser, main, plan, results_equal, run, write_outputs
-from agents.benchmark.executors import collect, execute, limit_threads, make_units, run_unit
-from agents.benchmark.report import (
-    EPISODE_COLUMNS,
-    README_END,
-    README_PLACEHOLDER,
-    README_START,
-    episodes_csv,
-    markdown_table,
-    summary_csv,
-    update_readme,
-)
-from agents.benchmark.specs import (
-    KINDS,
-    BenchmarkError,
-    PolicyKind,
-    PolicySpec,
-    parse_policies,
-    register,
-)
+from agents.lazy import exports
 
-__all__ = [
-    "EPISODE_COLUMNS",
-    "KINDS",
-    "METRICS",
-    "README_END",
-    "README_PLACEHOLDER",
-    "README_START",
-    "BenchmarkError",
-    "PolicyKind",
-    "PolicySpec",
-    "analyze",
-    "build_parser",
-    "collect",
-    "episode_values",
-    "episodes_csv",
-    "execute",
-    "limit_threads",
-    "main",
-    "make_units",
-    "markdown_table",
-    "parse_policies",
-    "plan",
-    "register",
-    "results_equal",
-    "run",
-    "run_unit",
-    "summary_csv",
-    "update_readme",
-    "write_outputs",
-]
+__getattr__, __dir__ = exports(
+    __name__,
+    {
+        "EPISODE_COLUMNS": "agents.benchmark.report",
+        "KINDS": "agents.benchmark.specs",
+        "METRICS": "agents.benchmark.analysis",
+        "README_END": "agents.benchmark.report",
+        "README_PLACEHOLDER": "agents.benchmark.report",
+        "README_START": "agents.benchmark.report",
+        "BenchmarkError": "agents.benchmark.specs",
+        "PolicyKind": "agents.benchmark.specs",
+        "PolicySpec": "agents.benchmark.specs",
+        "analyze": "agents.benchmark.analysis",
+        "build_parser": "agents.benchmark.cli",
+        "collect": "agents.benchmark.executors",
+        "episode_values": "agents.benchmark.analysis",
+        "episodes_csv": "agents.benchmark.report",
+        "execute": "agents.benchmark.executors",
+        "limit_threads": "agents.benchmark.executors",
+        "main": "agents.benchmark.cli",
+        "make_units": "agents.benchmark.executors",
+        "markdown_table": "agents.benchmark.report",
+        "parse_policies": "agents.benchmark.specs",
+        "plan": "agents.benchmark.cli",
+        "register": "agents.benchmark.specs",
+        "results_equal": "agents.benchmark.cli",
+        "run": "agents.benchmark.cli",
+        "run_unit": "agents.benchmark.executors",
+        "summary_csv": "agents.benchmark.report",
+        "update_readme": "agents.benchmark.report",
+        "write_outputs": "agents.benchmark.cli",
+    },
+)
+__all__ = __dir__.names

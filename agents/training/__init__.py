@@ -1,7 +1,15 @@
 """Training of the learned policies: ``cli`` (train.py's flags and main), ``run`` (one run and
 its final comparison), ``checkpoint`` (run files), ``callbacks`` (logger, validation, best
-model, checkpoints), ``hyperparams`` (RL Zoo YAML, models)."""
+model, checkpoints), ``hyperparams`` (RL Zoo YAML, models).  The names load on first use (:mod:`agents.lazy`)."""
 
-from agents.training.cli import build_parser, main, resolve_args
+from agents.lazy import exports
 
-__all__ = ["build_parser", "main", "resolve_args"]
+__getattr__, __dir__ = exports(
+    __name__,
+    {
+        "build_parser": "agents.training.cli",
+        "main": "agents.training.cli",
+        "resolve_args": "agents.training.cli",
+    },
+)
+__all__ = __dir__.names

@@ -1,6 +1,9 @@
 """``python -m agents.training``: the same as ``python train.py`` (the sweep's runs)."""
 
-from agents.training import main
-
 if __name__ == "__main__":
-    main()
+    from agents.lazy import starting
+
+    with starting("python -m agents.training"):  # a signal while the modules load
+        from agents.training import main
+
+        main()  # its own handlers while it runs
