@@ -11,7 +11,6 @@ from pathlib import Path
 
 import numpy as np
 
-from deploy_env.files import atomic_path
 from deploy_env.outputs import StagedOutputs
 from deploy_env.paper.studies import (
     DEADLINE,
@@ -41,9 +40,9 @@ _K_COLOURS = ("#1f4e9c", "#d9822b", "#7a3c9c", "#2a9d8f", "#b8860b", "#555555")
 _SYM_COLOURS = ("#1f4e9c", "#d9822b", "#7a3c9c", "#2a9d8f", "#b8860b", "#555555")
 
 
-def draw(figures: dict, out: Path, stage: StagedOutputs | None = None) -> None:
-    """Every figure of ``run_study(...)["figures"]`` into the directory ``out`` (existing), or
-    staged for it in ``stage`` (all of them or none: :class:`~deploy_env.outputs.StagedOutputs`)."""
+def draw(figures: dict, out: Path, stage: StagedOutputs) -> None:
+    """Every figure of ``run_study(...)["figures"]``, staged in ``stage`` for the directory
+    ``out`` (all of them or none: :class:`~deploy_env.outputs.StagedOutputs`)."""
     for draw_one, key, name in (
         (fig1_no_sidewind, "fig1", "fig1_no_sidewind.png"),
         (fig4_max_sidewind, "fig4", "fig4_max_sidewind_vs_gamma.png"),
@@ -54,8 +53,7 @@ def draw(figures: dict, out: Path, stage: StagedOutputs | None = None) -> None:
         (fig3_impulse_vs_launch_speed, "fig3", "fig3_impulse_vs_launch_speed.png"),
         (fig8_head_back_wind, "fig8", "fig8_head_back_wind.png"),
     ):
-        path = out / name if stage is None else stage.path(out / name, "figure", ".png")
-        draw_one(figures[key], path)
+        draw_one(figures[key], stage.path(out / name, "figure", ".png"))
 
 
 def _figure(nrows=1, ncols=1, size=(7.0, 4.4), **kw):
@@ -72,8 +70,7 @@ def _figure(nrows=1, ncols=1, size=(7.0, 4.4), **kw):
 
 
 def _save(fig, path: Path):
-    with atomic_path(path, "figure", suffix=".png") as tmp:
-        fig.savefig(tmp, format="png")
+    fig.savefig(path, format="png")  # a staged file (draw): moved into place with the rest
 
 
 def fig1_no_sidewind(data: dict, path: Path) -> None:

@@ -11,7 +11,6 @@ from pathlib import Path
 
 import numpy as np
 
-from deploy_env.files import atomic_write
 from deploy_env.outputs import StagedOutputs
 from deploy_env.paper.studies import (
     DEADLINE,
@@ -23,18 +22,15 @@ from deploy_env.paper.studies import (
 __all__ = ["markdown", "write"]
 
 
-def write(numbers: dict, out: Path, stage: StagedOutputs | None = None) -> None:
-    """``key_numbers.json`` and ``key_numbers.md`` of ``numbers`` into the directory ``out``,
-    or staged for it in ``stage`` (:class:`~deploy_env.outputs.StagedOutputs`)."""
-    texts = {
-        "key_numbers.json": json.dumps(numbers, indent=2, default=_json_default),
-        "key_numbers.md": markdown(numbers),
-    }
-    for name, text in texts.items():
-        if stage is None:
-            atomic_write(out / name, text)
-        else:
-            stage.write(out / name, text, name)
+def write(numbers: dict, out: Path, stage: StagedOutputs) -> None:
+    """``key_numbers.json`` and ``key_numbers.md`` of ``numbers``, staged in ``stage`` for the
+    directory ``out`` (:class:`~deploy_env.outputs.StagedOutputs`)."""
+    stage.write(
+        out / "key_numbers.json",
+        json.dumps(numbers, indent=2, default=_json_default),
+        "key_numbers.json",
+    )
+    stage.write(out / "key_numbers.md", markdown(numbers), "key_numbers.md")
 
 
 def _json_default(x):
