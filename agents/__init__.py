@@ -11,7 +11,7 @@ extra (SB3) when called, not when imported.  The names load on first use
 
 from agents.lazy import exports
 
-__getattr__, __dir__ = exports(
+__getattr__, __dir__, __all__ = exports(
     __name__,
     {
         "FixedGamma": "agents.policies.fixed_gamma",
@@ -23,4 +23,3 @@ __getattr__, __dir__ = exports(
         "load_policy": "agents.policies.learned",
     },
 )
-__all__ = __dir__.names

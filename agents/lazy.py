@@ -18,8 +18,9 @@ SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 def exports(package: str, names: dict[str, str]):
-    """``__getattr__`` and ``__dir__`` for ``package`` whose public ``names`` (name -> the
-    module defining it) are imported when first asked for, then kept in the package."""
+    """``__getattr__``, ``__dir__`` and ``__all__`` for ``package`` whose public ``names``
+    (name -> the module defining it) are imported when first asked for, then kept in the
+    package."""
 
     def __getattr__(name: str):
         module = names.get(name)
@@ -32,8 +33,7 @@ def exports(package: str, names: dict[str, str]):
     def __dir__() -> list[str]:
         return sorted(set(vars(sys.modules[package])) | set(names))
 
-    __dir__.names = list(names)  # the package's ``__all__``
-    return __getattr__, __dir__
+    return __getattr__, __dir__, list(names)
 
 
 @contextlib.contextmanager

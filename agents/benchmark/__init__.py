@@ -36,7 +36,7 @@ load on first use (:mod:`agents.lazy`).
 
 from agents.lazy import exports
 
-__getattr__, __dir__ = exports(
+__getattr__, __dir__, __all__ = exports(
     __name__,
     {
         "EPISODE_COLUMNS": "agents.benchmark.report",
@@ -69,4 +69,3 @@ __getattr__, __dir__ = exports(
         "write_outputs": "agents.benchmark.cli",
     },
 )
-__all__ = __dir__.names

@@ -1,10 +1,11 @@
 """Training of the learned policies: ``cli`` (train.py's flags and main), ``run`` (one run and
 its final comparison), ``checkpoint`` (run files), ``callbacks`` (logger, validation, best
-model, checkpoints), ``hyperparams`` (RL Zoo YAML, models).  The names load on first use (:mod:`agents.lazy`)."""
+model, checkpoints), ``hyperparams`` (RL Zoo YAML, models).  The names load on first use
+(:mod:`agents.lazy`)."""
 
 from agents.lazy import exports
 
-__getattr__, __dir__ = exports(
+__getattr__, __dir__, __all__ = exports(
     __name__,
     {
         "build_parser": "agents.training.cli",
@@ -12,4 +13,3 @@ __getattr__, __dir__ = exports(
         "resolve_args": "agents.training.cli",
     },
 )
-__all__ = __dir__.names
