@@ -40,7 +40,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
 import time
 from pathlib import Path
@@ -59,13 +58,14 @@ from agents.training.hyperparams import (
     rollout_size,
 )
 from agents.training.run import (
-    TRAINED_FILES,
     eval_env_kwargs,
     final_comparison,
     format_table,
+    has_checkpoint,
     seed_record,
     train,
     train_env_kwargs,
+    trained_kept,
     versions,
 )
 from deploy_env import checks
@@ -580,12 +580,12 @@ def interrupted_state(args) -> str:
     """What an interrupted training leaves in ``--out``, and the command that continues it,
     from the files there (a checkpoint counts once ``checkpoints/latest.json`` points to it)."""
     out = args.out
-    if (out / "checkpoints" / "latest.json").is_file():
+    if has_checkpoint(out):
         return (
             f"the last checkpoint in {out / 'checkpoints'} is kept: continue with  "
             f"python train.py --out {out} --resume"
         )
-    kept = [name for name in TRAINED_FILES if os.path.lexists(out / name)]
+    kept = trained_kept(out)
     if kept:  # a validation before the first checkpoint saved best/
         return (
             f"stopped before the first checkpoint; {', '.join(str(out / n) for n in kept)} "

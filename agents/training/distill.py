@@ -496,11 +496,10 @@ def main(argv=None) -> None:
             teachers = _expand(args.teachers)
             scenarios = pool_scenarios(args.n_plain, args.n_corner, args.variant)
             env_kwargs = dict(FAMILIES[args.variant].env_kwargs) or None
-            workers = args.workers
             check_paths(args.command, teachers, args.cache, args.init, args.out)
             if args.command == "prepare":
                 jobs = [(t, scenarios, args.cache, args.n_plain, env_kwargs) for t in teachers]
-                with process_pool(min(workers, len(jobs))) as ex:
+                with process_pool(min(args.workers, len(jobs))) as ex:
                     for run, a, n, b, m in ex.map(_prepare_one, jobs):
                         print(f"{run}: completes {a} of the {n} plain and {b} of the {m} corner")
                 return

@@ -64,12 +64,20 @@ TRAINED_FILES = ("results.json", "best", MODEL_FILE)
 """What a run holds once it has trained something worth keeping, beside its checkpoints."""
 
 
+def has_checkpoint(out: Path) -> bool:
+    """Whether the run in ``out`` has a checkpoint (``checkpoints/latest.json`` points to it)."""
+    return os.path.lexists(out / "checkpoints" / "latest.json")
+
+
+def trained_kept(out: Path) -> list[str]:
+    """The names of ``TRAINED_FILES`` that the run in ``out`` holds."""
+    return [name for name in TRAINED_FILES if os.path.lexists(out / name)]
+
+
 def restartable(out: Path) -> bool:
-    """A run stopped before its first checkpoint with nothing trained kept (no
-    ``checkpoints/latest.json``, none of ``TRAINED_FILES``): ``--resume`` starts it again."""
-    if os.path.lexists(out / "checkpoints" / "latest.json"):
-        return False
-    return not any(os.path.lexists(out / name) for name in TRAINED_FILES)
+    """A run stopped before its first checkpoint with nothing trained kept (no checkpoint,
+    none of ``TRAINED_FILES``): ``--resume`` starts it again."""
+    return not has_checkpoint(out) and not trained_kept(out)
 
 
 # ------------------------------------------------------------------------------ scenarios
