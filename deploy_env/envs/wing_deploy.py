@@ -72,8 +72,8 @@ class WingDeployEnv(gym.Env):
     torque (``transmission_torque_capacity``, 2.0 N m): engaged while u9 != u10 it slips at its
     kinetic torque until the hinge rates meet, then sticks (u10 = u9) while the torque it must
     carry stays within its capacity; engaged after one wing has locked, it holds the other wing
-    (up to its capacity) until released.  Only a rigid transmission (an infinite capacity) engages impulsively
-    (transmission impulse J9 = -J10, penalised).
+    (up to its capacity) until released.  Only a rigid transmission (an infinite capacity)
+    engages impulsively (transmission impulse J9 = -J10, penalised).
 
     ## Observation space
     ``Box(-10, 10, (13,), float32)`` for ``observation="sensors"`` (what on-board sensors
